@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(worldgen VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Natural environments as sparse voxel volumes mixed with geometry")
+
+option(WG_BUILD_TESTS "Build the unit test binary" ON)
+option(WG_BUILD_BENCH "Build the benchmarks in bench/" ON)
+set(WG_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
+set(WG_ARCH "x86-64-v3" CACHE STRING "Value of -march (x86-64-v3 = AVX2 + FMA; 'native' for this CPU)")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(WG_CCACHE ccache)
+if(WG_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${WG_CCACHE})
+  set(CMAKE_C_COMPILER_LAUNCHER ${WG_CCACHE})
+endif()
+
+include(cmake/WorldgenFlags.cmake)
+include(cmake/WorldgenDeps.cmake)
+
+enable_testing()
+add_subdirectory(src/worldgen)
+add_subdirectory(apps/cli)
+if(WG_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(WG_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,90 @@
+// worldgen: the command line (SCENE-FORMAT.md "Command line"). Parses arguments and calls
+// the library; exit 0 on success, 2 on bad input (message on stderr), 1 on anything else.
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <worldgen/core/atomic_file.h>
+#include <worldgen/core/error.h>
+#include <worldgen/core/parallel.h>
+#include <worldgen/io/vdb_io.h>
+#include <worldgen/scene/build.h>
+#include <worldgen/scene/scene.h>
+
+#include "progress_bar.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+void on_sigint(int) { g_interrupted = 1; }
+
+int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::string& report, int threads) {
+  wg::ThreadLimit limit(threads);
+  const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
+  wg::cli::ProgressBar bar;
+  wg::scene::BuildOptions opt;
+  opt.out_dir = out_dir;
+  opt.progress.report = [&](std::string_view stage, double f) { bar.update(stage, f); };
+  opt.progress.cancelled = [] { return g_interrupted != 0; };
+  opt.log = [&](const std::string& line) {
+    bar.finish_line();
+    fmt::print("{}\n", line);
+  };
+  const auto rep = wg::scene::build(scene, opt);
+  bar.finish_line();
+  if (!report.empty()) wg::write_file_atomic(report, rep.to_json());
+  uint64_t voxels = 0;
+  for (const auto& v : rep.volumes) voxels += v.active_voxels;
+  fmt::print("built {} volumes ({} active voxels) into {} in {:.2f} s\n", rep.volumes.size(), voxels, out_dir.string(), rep.seconds);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"World Generator: natural environments as sparse voxel volumes mixed with geometry", "worldgen"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "worldgen 0.1.0");
+
+  fs::path scene_file, out_dir, vdb_file;
+  std::string report;
+  int threads = 0;
+  auto* build = app.add_subcommand("build", "Bake every volume of a scene into DIR/<name>.vdb (and terrain meshes)");
+  build->add_option("scene", scene_file, "Scene file (TOML)")->required()->check(CLI::ExistingFile);
+  build->add_option("--out", out_dir, "Output folder (created if missing)")->required();
+  build->add_option("--report", report, "Write a JSON report: per volume its active voxels, memory and seconds");
+  build->add_option("--threads", threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
+
+  auto* info = app.add_subcommand("info", "Describe a .vdb file: grids, voxel counts, transforms, metadata");
+  info->add_option("file", vdb_file, "OpenVDB file")->required()->check(CLI::ExistingFile);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  std::signal(SIGINT, on_sigint);
+  try {
+    if (*build) return run_build(scene_file, out_dir, report, threads);
+    if (*info) {
+      fmt::print("{}", wg::io::describe_vdb(vdb_file));
+      return 0;
+    }
+  } catch (const wg::Cancelled&) {
+    fmt::print(stderr, "\nworldgen: interrupted; nothing was written\n");
+    return 1;
+  } catch (const wg::InputError& e) {
+    fmt::print(stderr, "\nworldgen: error: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "\nworldgen: internal error: {}\n", e.what());
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,26 @@
+# Every dependency of DESIGN.md, found as Debian 12 installs it.
+find_package(PkgConfig REQUIRED)
+
+# OpenVDB ships a Find module but no pkg-config file; it lives under the multiarch cmake dir.
+foreach(_prefix IN LISTS CMAKE_SYSTEM_PREFIX_PATH)
+  if(EXISTS "${_prefix}/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB/FindOpenVDB.cmake")
+    list(APPEND CMAKE_MODULE_PATH "${_prefix}/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+    break()
+  endif()
+endforeach()
+find_package(TBB REQUIRED)
+find_package(OpenVDB REQUIRED COMPONENTS openvdb nanovdb)
+find_package(Imath REQUIRED)
+find_package(GDAL REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(hwy REQUIRED)
+# Debian's OpenImageIOConfig.cmake names a missing opencv4 include dir; pkg-config works.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+if(WG_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(WG_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,21 @@
+# Warning, optimisation and sanitizer flags as INTERFACE targets (linked by every target).
+add_library(wg_warnings INTERFACE)
+add_library(worldgen::warnings ALIAS wg_warnings)
+target_compile_options(wg_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wdouble-promotion
+  -Wno-missing-field-initializers)
+
+add_library(wg_optimize INTERFACE)
+add_library(worldgen::optimize ALIAS wg_optimize)
+if(WG_ARCH)
+  target_compile_options(wg_optimize INTERFACE -march=${WG_ARCH})
+endif()
+# Same results whatever the optimiser does with contraction: keep FMA contraction on (it is
+# deterministic for one build), never fast-math (it breaks NaN checks and reproducibility).
+target_compile_options(wg_optimize INTERFACE -fno-math-errno)
+
+if(WG_SANITIZE)
+  string(REPLACE ";" "," _wg_san "${WG_SANITIZE}")
+  target_compile_options(wg_optimize INTERFACE -fsanitize=${_wg_san} -fno-omit-frame-pointer)
+  target_link_options(wg_optimize INTERFACE -fsanitize=${_wg_san})
+endif()

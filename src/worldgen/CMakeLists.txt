@@ -1,0 +1,32 @@
+# One library per layer (DESIGN.md), dependencies pointing downward only.
+function(wg_library name)
+  cmake_parse_arguments(A "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(wg_${name} STATIC ${A_SOURCES})
+  add_library(worldgen::${name} ALIAS wg_${name})
+  target_include_directories(wg_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(wg_${name} PUBLIC ${A_PUBLIC} PRIVATE ${A_PRIVATE} wg_warnings wg_optimize)
+  target_link_libraries(wg_${name} INTERFACE wg_optimize)
+endfunction()
+
+wg_library(core
+  SOURCES core/error.cpp core/atomic_file.cpp core/parallel.cpp
+  PUBLIC fmt::fmt
+  PRIVATE TBB::tbb)
+wg_library(noise
+  SOURCES noise/perlin.cpp noise/fractal.cpp
+  PUBLIC wg_core)
+wg_library(model
+  SOURCES model/field.cpp model/terrain.cpp model/cloud_layer.cpp model/cumulus.cpp model/constant.cpp
+  PUBLIC wg_noise wg_core)
+wg_library(volume
+  SOURCES volume/bake.cpp volume/vdb_field.cpp
+  PUBLIC wg_model wg_core
+  PRIVATE OpenVDB::openvdb Imath::Imath TBB::tbb)
+wg_library(io
+  SOURCES io/heightmap_io.cpp io/mesh_io.cpp io/vdb_io.cpp
+  PUBLIC wg_volume wg_model wg_core
+  PRIVATE PkgConfig::OIIO GDAL::GDAL OpenVDB::openvdb)
+wg_library(scene
+  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp
+  PUBLIC wg_volume wg_model wg_core tomlplusplus::tomlplusplus
+  PRIVATE wg_io)

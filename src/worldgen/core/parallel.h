@@ -1,0 +1,27 @@
+// Parallel loops over oneTBB. Results never depend on the thread count: work is split into
+// fixed chunks whose outputs are combined in chunk order.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+
+namespace wg {
+
+/// @brief Limits the TBB worker count while alive (0 = hardware concurrency).
+class ThreadLimit {
+ public:
+  explicit ThreadLimit(int threads);
+  ~ThreadLimit();
+  ThreadLimit(const ThreadLimit&) = delete;
+  ThreadLimit& operator=(const ThreadLimit&) = delete;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+/// @brief Calls `body(begin, end)` over [0, n) in chunks of `grain`, in parallel.
+void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_t)>& body);
+
+}  // namespace wg

@@ -1,0 +1,146 @@
+#include <worldgen/io/heightmap_io.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include <OpenImageIO/imageio.h>
+#include <gdal_priv.h>
+#include <ogr_spatialref.h>
+
+#include <worldgen/core/atomic_file.h>
+#include <worldgen/core/error.h>
+#include <worldgen/core/math.h>
+
+namespace wg::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lower_ext(const fs::path& p) {
+  auto e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return e;
+}
+
+bool is_image_ext(const std::string& e) { return e == ".png" || e == ".exr" || e == ".jpg" || e == ".jpeg" || e == ".hdr"; }
+
+struct GdalCloser {
+  void operator()(GDALDataset* d) const { GDALClose(d); }
+};
+
+model::HeightMap read_with_oiio(const fs::path& path) {
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) throw InputError(fmt::format("{}: cannot read image: {}", path.string(), OIIO::geterror()));
+  const OIIO::ImageSpec& spec = in->spec();
+  model::HeightMap m;
+  m.width = spec.width;
+  m.height = spec.height;
+  m.source = path.string();
+  const auto bt = spec.format.basetype;
+  m.metres = bt == OIIO::TypeDesc::FLOAT || bt == OIIO::TypeDesc::HALF || bt == OIIO::TypeDesc::DOUBLE;
+  // first channel as float; OIIO normalises integer formats to [0, 1]
+  std::vector<float> px(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
+    throw InputError(fmt::format("{}: cannot decode image: {}", path.string(), in->geterror()));
+  m.texels.resize(size_t(spec.width) * size_t(spec.height));
+  for (size_t n = 0; n < m.texels.size(); ++n) m.texels[n] = px[n * size_t(spec.nchannels)];
+  return m;
+}
+
+model::HeightMap read_with_gdal(const fs::path& path, GDALDataset* ds) {
+  model::HeightMap m;
+  m.width = ds->GetRasterXSize();
+  m.height = ds->GetRasterYSize();
+  m.source = path.string();
+  m.metres = true;
+  GDALRasterBand* band = ds->GetRasterBand(1);
+  if (!band) throw InputError(fmt::format("{}: the raster has no band", path.string()));
+  m.texels.resize(size_t(m.width) * size_t(m.height));
+  if (band->RasterIO(GF_Read, 0, 0, m.width, m.height, m.texels.data(), m.width, m.height, GDT_Float32, 0, 0) != CE_None)
+    throw InputError(fmt::format("{}: cannot read the elevation band", path.string()));
+  // no-data texels take the lowest valid elevation
+  int has_nodata = 0;
+  const double nodata = band->GetNoDataValue(&has_nodata);
+  float lowest = INFINITY;
+  for (float v : m.texels)
+    if (std::isfinite(v) && !(has_nodata && double(v) == nodata)) lowest = std::min(lowest, v);
+  if (!std::isfinite(lowest)) throw InputError(fmt::format("{}: every texel is no-data", path.string()));
+  for (float& v : m.texels)
+    if (!std::isfinite(v) || (has_nodata && double(v) == nodata)) v = lowest;
+  // texel size in metres from the geotransform (geographic CRS: metres at the centre latitude)
+  double gt[6];
+  if (ds->GetGeoTransform(gt) == CE_None) {
+    double sx = std::hypot(gt[1], gt[4]), sz = std::hypot(gt[2], gt[5]);
+    const OGRSpatialReference* srs = ds->GetSpatialRef();
+    if (srs && srs->IsGeographic()) {
+      constexpr double kEarthRadius = 6371008.8;  // mean radius, m
+      const double lat = gt[3] + 0.5 * m.width * gt[4] + 0.5 * m.height * gt[5];
+      const double metre_per_deg = kEarthRadius * wg::kPi / 180.0;
+      sx *= metre_per_deg * std::cos(wg::radians(lat));
+      sz *= metre_per_deg;
+    } else if (srs && srs->IsProjected()) {
+      const double unit = srs->GetLinearUnits();
+      sx *= unit;
+      sz *= unit;
+    }
+    m.texel_size_x = sx;
+    m.texel_size_z = sz;
+  }
+  return m;
+}
+
+}  // namespace
+
+model::HeightMap read_heightmap(const fs::path& path) {
+  if (!fs::exists(path)) throw InputError(fmt::format("{}: no such file", path.string()));
+  const std::string ext = lower_ext(path);
+  if (is_image_ext(ext)) return read_with_oiio(path);
+  static const bool registered = [] {
+    GDALAllRegister();
+    CPLSetErrorHandler(CPLQuietErrorHandler);
+    return true;
+  }();
+  (void)registered;
+  std::unique_ptr<GDALDataset, GdalCloser> ds(GDALDataset::Open(path.string().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  if (!ds) throw InputError(fmt::format("{}: not a raster GDAL can read: {}", path.string(), CPLGetLastErrorMsg()));
+  double gt[6];
+  const bool georef = ds->GetGeoTransform(gt) == CE_None || ds->GetSpatialRef() != nullptr;
+  if ((ext == ".tif" || ext == ".tiff") && !georef) {
+    ds.reset();
+    return read_with_oiio(path);  // a plain image: integer data normalised to [0, 1]
+  }
+  return read_with_gdal(path, ds.get());
+}
+
+void write_heightmap(const fs::path& path, const std::vector<float>& heights, int nx, int nz) {
+  const std::string ext = lower_ext(path);
+  if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
+    throw InputError(fmt::format("{}: height maps are written as .png (16-bit), .exr or .tif (float)", path.string()));
+  AtomicFile file(path);
+  auto out = OIIO::ImageOutput::create(path.string());
+  if (!out) throw std::runtime_error(fmt::format("{}: no image writer: {}", path.string(), OIIO::geterror()));
+  const auto [lo_it, hi_it] = std::minmax_element(heights.begin(), heights.end());
+  const float lo = *lo_it, hi = *hi_it;
+  bool ok = true;
+  if (ext == ".png") {
+    OIIO::ImageSpec spec(nx, nz, 1, OIIO::TypeDesc::UINT16);
+    spec.attribute("worldgen:height_min", lo);
+    spec.attribute("worldgen:height_max", hi);
+    spec.attribute("Description", fmt::format("worldgen height map: 0 = {} m, 65535 = {} m", lo, hi));
+    std::vector<uint16_t> px(heights.size());
+    const float span = hi > lo ? hi - lo : 1.0f;
+    for (size_t n = 0; n < px.size(); ++n) px[n] = uint16_t(std::lround(65535.0f * (heights[n] - lo) / span));
+    ok = out->open(file.temp_path().string(), spec) && out->write_image(OIIO::TypeDesc::UINT16, px.data());
+  } else {
+    OIIO::ImageSpec spec(nx, nz, 1, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = {"Y"};
+    spec.attribute("worldgen:units", "m");
+    ok = out->open(file.temp_path().string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, heights.data());
+  }
+  ok = out->close() && ok;
+  if (!ok) throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), out->geterror()));
+  file.commit();
+}
+
+}  // namespace wg::io

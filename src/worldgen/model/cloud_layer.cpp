@@ -1,0 +1,76 @@
+// SPEC.md §4: the cloud layer's three fuzzy zones and per-zone falloff.
+#include <worldgen/model/cloud_layer.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include <worldgen/core/param_error.h>
+#include <worldgen/core/rng.h>
+
+namespace wg::model {
+
+void CloudLayerParams::validate() const {
+  if (box.empty()) throw ParamError("max", "must exceed min on every axis");
+  if (!(y0 >= box.lo.y && y0 < y1 && y1 <= box.hi.y))
+    throw ParamError("y0", fmt::format("need min.y ({}) <= y0 < y1 <= max.y ({}), got y0 = {}, y1 = {}", box.lo.y, box.hi.y, y0, y1));
+  require_range("lower", lower, 0.0, y1 - y0);
+  require_range("upper", upper, 0.0, y1 - y0 - lower);
+  require_range("n_lower", n_lower, 0.0, 16.0);
+  require_range("n_upper", n_upper, 0.0, 16.0);
+  require_range("coverage", coverage, -2.0, 2.0);
+  require_range("density", density, 0.0, 1e3);
+  try {
+    fbm.validate();
+  } catch (const ParamError& e) {
+    throw ParamError("fbm." + e.field(), e.message());
+  }
+}
+
+CloudLayer::CloudLayer(const CloudLayerParams& params)
+    : m_params(params), m_fbm(params.fbm, params.seed), m_perlin01(derive_seed(params.seed, "cloud_layer.noise01")) {
+  params.validate();
+}
+
+double CloudLayer::zone_factor(double y) const {
+  const auto& p = m_params;
+  if (y < p.y0 || y > p.y1) return 0.0;
+  const double s_lo = y - p.y0, s_hi = p.y1 - y;
+  if (s_lo < p.lower) return std::pow(s_lo / p.lower, p.n_lower);
+  if (s_hi < p.upper) return std::pow(s_hi / p.upper, p.n_upper);
+  return 1.0;
+}
+
+float CloudLayer::density(const Vec3d& p) const {
+  const auto& c = m_params;
+  if (p.y < c.y0 || p.y > c.y1 || p.x < c.box.lo.x || p.x > c.box.hi.x || p.z < c.box.lo.z || p.z > c.box.hi.z) return 0.0f;
+  const Vec3f q(p);
+  const double base = std::max(double(m_fbm.eval3(q)) + c.coverage, 0.0);
+  if (base <= 0.0) return 0.0f;
+  const double s_lo = p.y - c.y0, s_hi = c.y1 - p.y;
+  double d = base;
+  if (s_lo < c.lower || s_hi < c.upper) {
+    const bool lower_zone = s_lo < c.lower;
+    const double falloff = lower_zone ? std::pow(s_lo / c.lower, c.n_lower) : std::pow(s_hi / c.upper, c.n_upper);
+    const Vec3f q01 = q * float(c.fbm.frequency) + noise::kDecorrelate[1];
+    const double n01 = 0.5 * (double(m_perlin01(q01)) + 1.0);
+    d = falloff * base * n01;
+  }
+  return float(c.density * d);
+}
+
+BlockClass CloudLayer::classify(const Box3d& box, VoxelSample&) const {
+  if (box.hi.y < m_params.y0 || box.lo.y > m_params.y1 || m_params.density <= 0.0) return BlockClass::Empty;
+  return BlockClass::Mixed;
+}
+
+void CloudLayer::sample_block(const Block& block, VoxelSample* out) const {
+  for (int i = 0; i < kBlockDim; ++i)
+    for (int j = 0; j < kBlockDim; ++j)
+      for (int k = 0; k < kBlockDim; ++k) {
+        const Vec3d p = block.first + Vec3d(i, j, k) * block.voxel;
+        const float d = density(p);
+        out[block_index(i, j, k)] = d > 0.0f ? VoxelSample{d, int32_t(ElementType::Cloud), m_params.material} : VoxelSample{};
+      }
+}
+
+}  // namespace wg::model

@@ -1,0 +1,202 @@
+#include <worldgen/scene/build.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <unistd.h>
+
+#include <worldgen/core/atomic_file.h>
+#include <worldgen/core/error.h>
+#include <worldgen/io/heightmap_io.h>
+#include <worldgen/io/mesh_io.h>
+#include <worldgen/io/vdb_io.h>
+
+namespace wg::scene {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\', o += c;
+    else if (c == '\n') o += "\\n";
+    else if (uint8_t(c) < 0x20) o += fmt::format("\\u{:04x}", int(c));
+    else o += c;
+  }
+  return o;
+}
+
+struct FieldMaker {
+  const std::string& file;
+  const VolumeDesc& v;
+  VolumeInstance& inst;
+
+  void operator()(const TerrainDesc& d) {
+    model::HeightMap map;
+    try {
+      map = io::read_heightmap(d.heightmap);
+    } catch (const InputError& e) {
+      throw KeyError(file, v.key + ".heightmap", e.what());
+    }
+    model::TerrainParams p = d.params;
+    if (d.fit_dem) {
+      if (map.texel_size_x <= 0 || map.texel_size_z <= 0)
+        throw KeyError(file, v.key + ".fit", fmt::format("\"dem\" needs a georeferenced DEM; {} has no texel size", map.source));
+      p.box.hi.x = p.box.lo.x + map.width * map.texel_size_x;
+      p.box.hi.z = p.box.lo.z + map.height * map.texel_size_z;
+      inst.lattice = volume::Lattice::fit(p.box, v.voxel_size);
+    }
+    auto t = std::make_unique<model::Terrain>(map, p);
+    inst.terrain = t.get();
+    inst.field = std::move(t);
+  }
+  void operator()(const model::CloudLayerParams& p) { inst.field = std::make_unique<model::CloudLayer>(p); }
+  void operator()(const model::CumulusParams& p) { inst.field = std::make_unique<model::Cumulus>(p); }
+  void operator()(const model::ConstantParams& p) { inst.field = std::make_unique<model::Constant>(p); }
+  void operator()(const volume::VdbFieldParams& p) {
+    try {
+      inst.field = volume::load_vdb_field(p);
+    } catch (const InputError& e) {
+      throw KeyError(file, v.key + ".file", e.what());
+    }
+  }
+};
+
+constexpr uint64_t kMiB = 1024 * 1024;
+
+}  // namespace
+
+std::string BuildReport::to_json() const {
+  std::string s = fmt::format("{{\n  \"scene\": \"{}\",\n  \"seconds\": {:.3f},\n  \"estimated_bytes\": {},\n  \"volumes\": [",
+                              json_escape(scene), seconds, estimated_bytes);
+  for (size_t i = 0; i < volumes.size(); ++i) {
+    const auto& v = volumes[i];
+    std::string files;
+    for (const auto& f : v.files) files += (files.empty() ? "\"" : ", \"") + json_escape(f) + "\"";
+    s += fmt::format(
+        "{}\n    {{\"name\": \"{}\", \"kind\": \"{}\", \"active_voxels\": {}, \"leaf_nodes\": {}, \"memory_bytes\": {}, "
+        "\"estimated_bytes\": {}, \"seconds\": {:.3f}, \"files\": [{}]}}",
+        i ? "," : "", json_escape(v.name), v.kind, v.active_voxels, v.leaf_nodes, v.memory_bytes, v.estimated_bytes,
+        v.seconds, files);
+  }
+  s += "\n  ]\n}\n";
+  return s;
+}
+
+std::vector<VolumeInstance> instantiate(const Scene& scene) {
+  std::vector<VolumeInstance> out;
+  uint64_t total = 0;
+  for (const VolumeDesc* v : scene.insertion_order()) {
+    VolumeInstance inst;
+    inst.desc = v;
+    inst.lattice = volume::Lattice::fit(v->box, v->voxel_size);
+    std::visit(FieldMaker{scene.file.string(), *v, inst}, v->params);
+    // refuse absurd lattices before even classifying their blocks
+    const double blocks = double(inst.lattice.voxel_count()) / double(model::kBlockVoxels);
+    if (blocks > 2e9)
+      throw BudgetError(fmt::format("{}: {}.voxel_size: {} m gives {} × {} × {} voxels, too many to classify; use a larger voxel",
+                                    scene.file.string(), v->key, v->voxel_size, inst.lattice.dims.x, inst.lattice.dims.y, inst.lattice.dims.z));
+    inst.estimate = volume::estimate_memory(*inst.field, inst.lattice);
+    total += inst.estimate.bytes;
+    out.push_back(std::move(inst));
+  }
+  const uint64_t budget = scene.world.memory_budget_mib * kMiB;
+  if (total > budget) {
+    std::string parts;
+    for (const auto& i : out) parts += fmt::format("\n  {} ({}): {:.1f} MiB", i.desc->name, i.desc->kind, double(i.estimate.bytes) / kMiB);
+    throw BudgetError(fmt::format("{}: world.memory_budget_mib: the volumes need an estimated {:.1f} MiB, above the budget of {} MiB; "
+                                  "raise the budget or coarsen voxel_size:{}",
+                                  scene.file.string(), double(total) / kMiB, scene.world.memory_budget_mib, parts));
+  }
+  return out;
+}
+
+World bake_world(const Scene& scene, const Progress& progress, BuildReport* report) {
+  World w;
+  w.instances = instantiate(scene);
+  std::vector<const volume::BakedVolume*> earlier;
+  for (auto& inst : w.instances) {
+    volume::BakeOptions opt{inst.desc->name, progress};
+    auto baked = volume::bake(*inst.field, inst.lattice, earlier, opt);
+    if (report) {
+      VolumeReport r{inst.desc->name, inst.desc->kind, {}, baked->stats().active_voxels, baked->stats().leaf_nodes,
+                     baked->stats().memory_bytes, inst.estimate.bytes, baked->stats().seconds};
+      report->volumes.push_back(r);
+      report->estimated_bytes += inst.estimate.bytes;
+    }
+    earlier.push_back(baked.get());
+    w.volumes.push_back(std::move(baked));
+  }
+  return w;
+}
+
+BuildReport build(const Scene& scene, const BuildOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  BuildReport report;
+  report.scene = scene.file.string();
+  World world = bake_world(scene, options.progress, &report);
+
+  // write into a staging folder beside the outputs, then move every file in
+  const fs::path out = options.out_dir;
+  const bool existed = fs::exists(out);
+  if (existed && !fs::is_directory(out)) throw InputError(fmt::format("{}: --out exists and is not a folder", out.string()));
+  fs::create_directories(out);
+  const fs::path staging = out / fmt::format(".worldgen-staging-{}", ::getpid());
+  struct Cleanup {
+    fs::path staging, out;
+    bool existed, done = false;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(staging, ec);
+      if (!done && !existed) fs::remove(out, ec);  // only removes it if empty
+    }
+  } cleanup{staging, out, existed};
+  fs::create_directories(staging);
+
+  io::VdbFileInfo info;
+  info.materials = scene.material_names();
+  std::vector<std::pair<fs::path, fs::path>> moves;
+  for (size_t i = 0; i < world.volumes.size(); ++i) {
+    const auto& inst = world.instances[i];
+    const auto& v = *inst.desc;
+    auto& rep = report.volumes[i];
+    const auto stage = [&](const std::string& name) {
+      moves.emplace_back(staging / name, out / name);
+      rep.files.push_back((out / name).string());
+      return staging / name;
+    };
+    info.extra = {{"kind", v.kind}, {"seed", std::to_string(v.seed)}, {"version", "0.1.0"},
+                  {"voxel_size", fmt::format("{}", v.voxel_size)}};
+    io::write_vdb(stage(v.name + ".vdb"), *world.volumes[i], info);
+    if (inst.terrain) {
+      const auto& td = std::get<TerrainDesc>(v.params);
+      const double texel = std::min(inst.terrain->texel_size_x(), inst.terrain->texel_size_z());
+      const double spacing = td.mesh_spacing > 0 ? td.mesh_spacing : std::max(v.voxel_size, texel);
+      if (!td.mesh_formats.empty()) {
+        const model::TriangleMesh mesh = inst.terrain->mesh(spacing);
+        for (const auto& f : td.mesh_formats) io::write_mesh(stage(v.name + "." + f), mesh);
+      }
+      if (!td.heightmap_formats.empty()) {
+        const auto& l = world.volumes[i]->lattice();
+        const std::vector<float> h = inst.terrain->sample_heights(l.dims.x, l.dims.z);
+        for (const auto& f : td.heightmap_formats) io::write_heightmap(stage(v.name + "_height." + f), h, l.dims.x, l.dims.z);
+      }
+    }
+    if (options.log)
+      options.log(fmt::format("{:<16} {:>12} active voxels {:>9.1f} MiB {:>7.2f} s", v.name, rep.active_voxels,
+                              double(rep.memory_bytes) / kMiB, rep.seconds));
+  }
+  for (const auto& [from, to] : moves) fs::rename(from, to);
+  cleanup.done = true;
+  report.seconds = seconds_since(t0);
+  return report;
+}
+
+}  // namespace wg::scene

@@ -1,0 +1,212 @@
+// Scene files, stage 1 and 2: TOML → validated Scene (SCENE-FORMAT.md).
+#include <worldgen/scene/scene.h>
+
+#include <algorithm>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <worldgen/scene/scene_parse.h>
+#include <worldgen/scene/toml_reader.h>
+
+namespace wg::scene {
+
+namespace fs = std::filesystem;
+
+std::vector<const VolumeDesc*> Scene::insertion_order() const {
+  std::vector<const VolumeDesc*> v;
+  for (const auto& d : volumes) v.push_back(&d);
+  std::stable_sort(v.begin(), v.end(), [](const VolumeDesc* a, const VolumeDesc* b) { return a->priority > b->priority; });
+  return v;
+}
+
+std::vector<std::string> Scene::material_names() const {
+  std::vector<std::string> n;
+  for (const auto& m : materials) n.push_back(m.name);
+  return n;
+}
+
+int32_t MaterialTable::resolve(TomlReader& r, std::string_view key, const std::string& default_name) {
+  const std::string name = r.string(key, default_name);
+  for (size_t i = 0; i < scene.materials.size(); ++i)
+    if (scene.materials[i].name == name) return int32_t(i);
+  // the documented defaults exist without being declared
+  static const std::vector<std::string> builtins{"cloud", "water", "ground", "rock"};
+  if (name == default_name && std::find(builtins.begin(), builtins.end(), name) != builtins.end()) {
+    MaterialDesc m;
+    m.name = name;
+    m.builtin = true;
+    if (name == "cloud") {
+      m.color = Vec3d(1.0);
+      m.sigma_s = 0.05;
+      m.sigma_a = 0.0005;
+      m.phase_g = 0.85;
+    } else if (name == "water") {
+      m.color = {0.02, 0.06, 0.08};
+      m.ks = 0.5;
+      m.kr = 0.3;
+      m.kt = 0.6;
+      m.ior = 1.333;
+      m.sigma_a = 0.05;
+      m.sigma_s = 0.01;
+    } else if (name == "ground") {
+      m.color = {0.25, 0.3, 0.18};
+    } else {
+      m.color = {0.4, 0.38, 0.35};
+    }
+    scene.materials.push_back(m);
+    return int32_t(scene.materials.size() - 1);
+  }
+  std::string known;
+  for (const auto& m : scene.materials) known += (known.empty() ? "" : ", ") + m.name;
+  r.fail(key, fmt::format("unknown material \"{}\" (defined: {})", name, known.empty() ? "none" : known));
+}
+
+namespace {
+
+void parse_world(TomlReader r, WorldDesc& w) {
+  w.seed = uint64_t(r.integer("seed", 0, 0, std::numeric_limits<int64_t>::max()));
+  w.memory_budget_mib = uint64_t(r.integer("memory_budget_mib", 8192, 1, 1 << 24));
+  r.finish();
+}
+
+void parse_camera(TomlReader r, CameraDesc& c) {
+  c.position = r.vec3("position", c.position);
+  c.look_at = r.vec3("look_at", c.look_at);
+  c.up = r.vec3("up", c.up);
+  c.fov = r.number_open("fov", c.fov, 0.0, 180.0, "degrees");
+  c.width = int(r.integer("width", c.width, 1, 16384));
+  c.height = int(r.integer("height", c.height, 1, 16384));
+  if (length(c.look_at - c.position) <= 0) r.fail("look_at", "must differ from position");
+  if (length(cross(c.look_at - c.position, c.up)) <= 1e-9 * length(c.look_at - c.position) * length(c.up))
+    r.fail("up", "must not be parallel to the viewing direction (or zero)");
+  r.finish();
+}
+
+void parse_render(TomlReader r, RenderDesc& d) {
+  d.integrator = r.string("integrator", d.integrator, {"raycast", "volpath"});
+  d.spp = int(r.integer("spp", d.spp, 1, 1 << 16));
+  d.max_depth = int(r.integer("max_depth", d.max_depth, -1, 1024));
+  if (d.max_depth == 0) r.fail("max_depth", "must be -1 (unlimited) or in [1, 1024], got 0");
+  r.finish();
+}
+
+void parse_sky(TomlReader r, SkyDesc& s) {
+  s.zenith = r.vec3("zenith", s.zenith, 0.0, 1e6);
+  s.horizon = r.vec3("horizon", s.horizon, 0.0, 1e6);
+  r.finish();
+}
+
+LightDesc parse_light(TomlReader r) {
+  LightDesc l;
+  l.kind = r.string("kind", "sun", {"sun", "point"});
+  if (l.kind == "sun") {
+    l.direction = r.vec3("direction", l.direction);
+    if (length(l.direction) <= 0) r.fail("direction", "must not be zero");
+    l.irradiance = r.vec3("irradiance", l.irradiance, 0.0, 1e9);
+  } else {
+    l.position = r.required_vec3("position");
+    l.intensity = r.vec3("intensity", Vec3d(100.0), 0.0, 1e12);
+  }
+  r.finish();
+  return l;
+}
+
+MaterialDesc parse_material(TomlReader r) {
+  MaterialDesc m;
+  m.name = r.required_string("name");
+  m.color = r.vec3("color", m.color, 0.0, 1.0);
+  m.kd = r.number("kd", m.kd, 0.0, 1.0);
+  m.ks = r.number("ks", m.ks, 0.0, 1.0);
+  m.shininess = r.number("shininess", m.shininess, 0.0, 1e5);
+  m.kr = r.number("kr", m.kr, 0.0, 1.0);
+  m.kt = r.number("kt", m.kt, 0.0, 1.0);
+  m.ior = r.number("ior", m.ior, 1.0, 4.0);
+  m.sigma_s = r.number("sigma_s", m.sigma_s, 0.0, 1e6, "1/m");
+  m.sigma_a = r.number("sigma_a", m.sigma_a, 0.0, 1e6, "1/m");
+  m.phase_g = r.number_open("phase_g", m.phase_g, -1.0, 1.0);
+  m.emission = r.vec3("emission", m.emission, 0.0, 1e9);
+  r.finish();
+  return m;
+}
+
+ObjectDesc parse_object(TomlReader r, MaterialTable& mt, const fs::path& dir, const std::vector<VolumeDesc>& volumes) {
+  ObjectDesc o;
+  o.shape = r.string("shape", "", {"sphere", "plane", "box", "mesh", "terrain_mesh"});
+  if (!r.has("shape")) r.fail("shape", "is required: one of \"sphere\", \"plane\", \"box\", \"mesh\", \"terrain_mesh\"");
+  if (o.shape == "sphere") {
+    o.center = r.required_vec3("center");
+    o.radius = r.number_positive("radius", 1.0, 1e12, "m");
+  } else if (o.shape == "plane") {
+    o.point = r.vec3("point", o.point);
+    o.normal = r.vec3("normal", o.normal);
+    if (length(o.normal) <= 0) r.fail("normal", "must not be zero");
+  } else if (o.shape == "box") {
+    o.box = {r.required_vec3("min"), r.required_vec3("max")};
+    if (o.box.empty()) r.fail("max", "must exceed min on every axis");
+  } else if (o.shape == "mesh") {
+    o.file = dir / r.required_string("file");
+    const auto ext = o.file.extension().string();
+    if (ext != ".ply" && ext != ".obj") r.fail("file", fmt::format("must be a .ply or .obj mesh, got \"{}\"", o.file.string()));
+    if (!fs::exists(o.file)) r.fail("file", fmt::format("no such file: {}", o.file.string()));
+  } else {
+    o.terrain = r.required_string("terrain");
+    const bool found = std::any_of(volumes.begin(), volumes.end(),
+                                   [&](const VolumeDesc& v) { return v.name == o.terrain && v.kind == "terrain"; });
+    if (!found) r.fail("terrain", fmt::format("names no terrain volume: \"{}\"", o.terrain));
+  }
+  if (!r.has("material")) r.fail("material", "is required (the name of a [[material]])");
+  o.material = mt.resolve(r, "material", "");
+  r.finish();
+  return o;
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& text, const fs::path& file) {
+  const std::string fname = file.string();
+  toml::table root;
+  try {
+    root = toml::parse(text, fname);
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", fname, b.line, b.column, e.description()));
+  }
+  Scene scene;
+  scene.file = file;
+  const fs::path dir = file.parent_path();
+  TomlReader r(&root, "", fname);
+  parse_world(r.table("world"), scene.world);
+  parse_camera(r.table("camera"), scene.camera);
+  parse_render(r.table("render"), scene.render);
+  parse_sky(r.table("sky"), scene.sky);
+  for (auto& t : r.tables("light")) scene.lights.push_back(parse_light(t));
+  for (auto& t : r.tables("material")) {
+    MaterialDesc m = parse_material(t);
+    for (const auto& other : scene.materials)
+      if (other.name == m.name) t.fail("name", fmt::format("material \"{}\" is defined twice", m.name));
+    scene.materials.push_back(std::move(m));
+  }
+  MaterialTable mt{scene};
+  auto vtables = r.tables("volume");
+  for (size_t i = 0; i < vtables.size(); ++i) {
+    VolumeDesc v = parse_volume(vtables[i], mt, dir, scene.world.seed);
+    v.order = i;
+    for (const auto& other : scene.volumes)
+      if (other.name == v.name) vtables[i].fail("name", fmt::format("volume \"{}\" is defined twice", v.name));
+    scene.volumes.push_back(std::move(v));
+  }
+  for (auto& t : r.tables("object")) scene.objects.push_back(parse_object(t, mt, dir, scene.volumes));
+  r.finish();
+  return scene;
+}
+
+Scene load_scene(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open scene file", file.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_scene(ss.str(), file);
+}
+
+}  // namespace wg::scene

@@ -1,0 +1,116 @@
+// The scene: what a scene file says, parsed and validated (SCENE-FORMAT.md is the contract;
+// docs/scene-format.md lists every key). Loading runs in stages: TOML parse → this
+// intermediate form with every key checked → instantiate (fields, bakes, files) in build.h.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <worldgen/core/math.h>
+#include <worldgen/model/cloud_layer.h>
+#include <worldgen/model/constant.h>
+#include <worldgen/model/cumulus.h>
+#include <worldgen/model/terrain.h>
+#include <worldgen/volume/vdb_field.h>
+
+namespace wg::scene {
+
+struct WorldDesc {
+  uint64_t seed = 0;                  ///< `world.seed`
+  uint64_t memory_budget_mib = 8192;  ///< `world.memory_budget_mib`
+};
+
+struct CameraDesc {
+  Vec3d position{0.0, 120.0, -400.0};
+  Vec3d look_at{0.0, 60.0, 0.0};
+  Vec3d up{0.0, 1.0, 0.0};
+  double fov = 45.0;  ///< vertical, degrees, (0, 180)
+  int width = 640, height = 360;
+};
+
+struct RenderDesc {
+  std::string integrator = "raycast";
+  int spp = 4;
+  int max_depth = 8;  ///< Mitsuba's counting; −1 unlimited
+};
+
+struct SkyDesc {
+  Vec3d zenith{0.25, 0.45, 0.9};
+  Vec3d horizon{0.7, 0.8, 0.95};
+};
+
+struct LightDesc {
+  std::string kind = "sun";  ///< "sun" | "point"
+  Vec3d direction{0.3, 0.6, 0.2};
+  Vec3d irradiance{3.0, 2.9, 2.7};
+  Vec3d position{0.0};
+  Vec3d intensity{0.0};
+};
+
+struct MaterialDesc {
+  std::string name;
+  Vec3d color{0.8};
+  double kd = 1.0, ks = 0.0, shininess = 32.0, kr = 0.0, kt = 0.0, ior = 1.5;
+  double sigma_s = 0.0, sigma_a = 0.0, phase_g = 0.0;
+  Vec3d emission{0.0};
+  bool builtin = false;  ///< added because a volume's default named it
+};
+
+struct ObjectDesc {
+  std::string shape;  ///< sphere | plane | box | mesh | terrain_mesh
+  Vec3d center{0.0};
+  double radius = 1.0;
+  Vec3d point{0.0}, normal{0.0, 1.0, 0.0};
+  Box3d box;
+  std::filesystem::path file;
+  std::string terrain;
+  int32_t material = 0;
+};
+
+struct TerrainDesc {
+  std::filesystem::path heightmap;
+  bool fit_dem = false;
+  model::TerrainParams params;
+  std::vector<std::string> mesh_formats{"ply"};  ///< `output.mesh`
+  std::vector<std::string> heightmap_formats;    ///< `output.heightmap`
+  double mesh_spacing = 0.0;                     ///< `output.mesh_spacing`, m (0 = the voxel size)
+};
+
+struct VolumeDesc {
+  std::string name, kind;
+  std::string key;  ///< "volume[2]", for messages after parsing
+  Box3d box;
+  double voxel_size = 1.0;
+  int64_t priority = 0;
+  size_t order = 0;
+  uint64_t seed = 0;
+  std::variant<TerrainDesc, model::CloudLayerParams, model::CumulusParams, model::ConstantParams, volume::VdbFieldParams> params;
+};
+
+struct Scene {
+  std::filesystem::path file;
+  WorldDesc world;
+  CameraDesc camera;
+  RenderDesc render;
+  SkyDesc sky;
+  std::vector<LightDesc> lights;
+  std::vector<MaterialDesc> materials;
+  std::vector<VolumeDesc> volumes;  ///< in file order
+  std::vector<ObjectDesc> objects;
+
+  /// @brief Volumes in insertion order: descending `priority`, then file order.
+  std::vector<const VolumeDesc*> insertion_order() const;
+  std::vector<std::string> material_names() const;
+};
+
+/// @brief Parses and validates a scene file. Throws KeyError (file, key path, allowed range)
+/// for any unknown key, wrong type or value out of range; never touches the output.
+Scene load_scene(const std::filesystem::path& file);
+/// @brief Same, from TOML text (`file` names it in messages and resolves relative paths).
+Scene parse_scene(const std::string& text, const std::filesystem::path& file);
+
+}  // namespace wg::scene

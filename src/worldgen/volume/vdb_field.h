@@ -1,0 +1,27 @@
+// A field read from an existing OpenVDB float grid (`kind = "vdb"`), resampled onto the
+// volume's lattice by the generic baker (so the insertion priority holds for it too).
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <worldgen/model/field.h>
+
+namespace wg::volume {
+
+struct VdbFieldParams {
+  std::filesystem::path file;  ///< `file`
+  std::string grid = "density";  ///< `grid`, a float grid's name
+  std::optional<Box3d> fit;    ///< `fit = true`: the grid's active bounding box is mapped onto this box
+  double scale = 1.0;          ///< `scale`, multiplies the grid's values, [0, 1e6]
+  model::ElementType type = model::ElementType::Cloud;  ///< `type`
+  int32_t material = 0;
+};
+
+/// @brief Opens the file and reads the grid (trilinear sampling). Throws InputError naming
+/// the file when it is missing, unreadable, lacks the grid or the grid is not float.
+std::unique_ptr<model::Field> load_vdb_field(const VdbFieldParams& params);
+
+}  // namespace wg::volume
