@@ -33,6 +33,7 @@ void TerrainParams::validate() const {
 
 namespace {
 constexpr int kMeanTableSize = 33;
+constexpr double kLatticePerTexel = 2.0;
 
 // R2 low-discrepancy sequence (Roberts 2018): deterministic, evenly spread sample points.
 void r2_point(int n, double& u, double& v) {
@@ -42,9 +43,15 @@ void r2_point(int n, double& u, double& v) {
 }
 }  // namespace
 
+namespace {
+const TerrainParams& validated(const TerrainParams& p) {
+  p.validate();
+  return p;
+}
+}  // namespace
+
 Terrain::Terrain(const HeightMap& map, const TerrainParams& params)
-    : m_params(params), m_w(map.width), m_h(map.height), m_fractal(params.detail, params.seed) {
-  params.validate();
+    : m_params(validated(params)), m_w(map.width), m_h(map.height), m_fractal(params.detail, params.seed) {
   if (m_w < 2 || m_h < 2 || map.texels.size() != size_t(m_w) * size_t(m_h))
     throw InputError(fmt::format("{}: height map must be at least 2 × 2 texels, got {} × {}", map.source, m_w, m_h));
   const Box3d& box = params.box;
@@ -145,8 +152,10 @@ double Terrain::detail_mean(double g) const {
 
 double Terrain::detail(double x, double z) const {
   const double g = steepness(x, z);
-  // texel coordinates: the first octave sits at the map's own texel frequency
-  const float u = float((x - m_params.box.lo.x) / m_sx), v = float((z - m_params.box.lo.z) / m_sz);
+  // the first octave's dominant wavelength is one texel: Perlin noise oscillates over about
+  // two lattice cells, so the lattice is half a texel (docs/decisions.md)
+  const float u = float(kLatticePerTexel * (x - m_params.box.lo.x) / m_sx);
+  const float v = float(kLatticePerTexel * (z - m_params.box.lo.z) / m_sz);
   return (double(m_fractal.eval2(u, v, float(g))) - detail_mean(g)) / m_sigma0;
 }
 

@@ -165,7 +165,16 @@ Interval min_with(Interval a, double m) { return {std::min(a.lo, m), std::min(a.
 Interval clamp_to(Interval a, double lo, double hi) { return {std::clamp(a.lo, lo, hi), std::clamp(a.hi, lo, hi)}; }
 }  // namespace
 
+static Interval fractal_bound_exact(const FractalParams& params, const std::vector<float>& w, Interval g, double nb);
+
 Interval fractal_bound(const FractalParams& params, const std::vector<float>& w, Interval g, double nb) {
+  // float evaluation may round past the exact bound: widen it a little
+  const Interval b = fractal_bound_exact(params, w, g, nb);
+  const double pad = 1e-4 * std::max(std::fabs(b.lo), std::fabs(b.hi)) + 1e-6;
+  return {b.lo - pad, b.hi + pad};
+}
+
+static Interval fractal_bound_exact(const FractalParams& params, const std::vector<float>& w, Interval g, double nb) {
   const Interval noise{-nb, nb};
   const Interval off{params.offset, params.offset};
   const int n = params.octaves;

@@ -40,10 +40,19 @@ struct FieldMaker {
 
   void operator()(const TerrainDesc& d) {
     model::HeightMap map;
-    try {
-      map = io::read_heightmap(d.heightmap);
-    } catch (const InputError& e) {
-      throw KeyError(file, v.key + ".heightmap", e.what());
+    if (d.heightmap.empty()) {
+      // procedural: a flat map whose texels set the detail's base wavelength
+      map.width = std::max(2, int(std::ceil(v.box.extent().x / d.texel_size)));
+      map.height = std::max(2, int(std::ceil(v.box.extent().z / d.texel_size)));
+      map.metres = true;
+      map.texels.assign(size_t(map.width) * size_t(map.height), float(d.base_height / std::max(d.params.height_scale, 1e-12)));
+      map.source = v.key + " (procedural)";
+    } else {
+      try {
+        map = io::read_heightmap(d.heightmap);
+      } catch (const InputError& e) {
+        throw KeyError(file, v.key + ".heightmap", e.what());
+      }
     }
     model::TerrainParams p = d.params;
     if (d.fit_dem) {

@@ -72,8 +72,10 @@ struct ObjectDesc {
 };
 
 struct TerrainDesc {
-  std::filesystem::path heightmap;
+  std::filesystem::path heightmap;  ///< empty: a procedural terrain over a flat map
   bool fit_dem = false;
+  double texel_size = 100.0;   ///< procedural only: `texel_size`, m, the detail's base wavelength
+  double base_height = 0.0;    ///< procedural only: `base_height`, m above min.y
   model::TerrainParams params;
   std::vector<std::string> mesh_formats{"ply"};  ///< `output.mesh`
   std::vector<std::string> heightmap_formats;    ///< `output.heightmap`

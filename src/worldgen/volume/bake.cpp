@@ -75,8 +75,9 @@ bool block_is_whole(const Lattice& l, const Vec3i& bc) {
   return hi.x <= l.dims.x && hi.y <= l.dims.y && hi.z <= l.dims.z;
 }
 
-constexpr uint64_t kFloatLeafBytes = sizeof(openvdb::FloatTree::LeafNodeType);
-constexpr uint64_t kIntLeafBytes = sizeof(openvdb::Int32Tree::LeafNodeType);
+// a leaf's value buffer lives on the heap, beside the node
+constexpr uint64_t kFloatLeafBytes = sizeof(openvdb::FloatTree::LeafNodeType) + kBlockVoxels * sizeof(float);
+constexpr uint64_t kIntLeafBytes = sizeof(openvdb::Int32Tree::LeafNodeType) + kBlockVoxels * sizeof(int32_t);
 constexpr uint64_t kLeafTripleBytes = kFloatLeafBytes + 2 * kIntLeafBytes;
 // InternalNode<Leaf, 4> (16³ children) and InternalNode<., 5> (32³), for three grids
 constexpr uint64_t kLower = sizeof(openvdb::FloatTree::RootNodeType::ChildNodeType::ChildNodeType) +

@@ -1,0 +1,249 @@
+// The generic baker (volume/): terrain surfaces at the map's height, cumulus values at
+// chosen distances, the insertion priority across two volumes, sparse storage, determinism
+// with 1 and 2 threads, cancellation.
+#include <worldgen/volume/volume.h>
+
+#include <cmath>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include <worldgen/core/error.h>
+#include <worldgen/core/parallel.h>
+#include <worldgen/model/cloud_layer.h>
+#include <worldgen/model/constant.h>
+#include <worldgen/model/cumulus.h>
+#include <worldgen/model/terrain.h>
+#include <worldgen/model/test_maps.h>
+
+namespace wg::volume {
+namespace {
+
+using model::ElementType;
+
+std::unique_ptr<BakedVolume> bake_one(const model::Field& f, const Box3d& box, double voxel,
+                                      std::span<const BakedVolume* const> earlier = {}) {
+  return bake(f, Lattice::fit(box, voxel), earlier, BakeOptions{"test", {}});
+}
+
+model::TerrainParams terrain_params(const model::HeightMap& m, double texel, double top) {
+  model::TerrainParams p;
+  p.box = {{0, 0, 0}, {m.width * texel, top, m.height * texel}};
+  p.seed = 3;
+  p.surface_depth = 6.0;
+  p.datum = -10.0;  // the lowest ground 10 m above the box's floor
+  return p;
+}
+
+TEST(Bake, TerrainTopSolidVoxelIsAtTheMapHeight) {
+  const model::HeightMap map = model::testing::smooth_map(24, 20, 30.0);
+  const model::Terrain t(map, terrain_params(map, 8.0, 120.0));
+  constexpr double kVoxel = 2.0;
+  const auto v = bake_one(t, t.params().box, kVoxel);
+  const Lattice& l = v->lattice();
+  int columns = 0;
+  for (int i = 0; i < l.dims.x; ++i)
+    for (int k = 0; k < l.dims.z; ++k, ++columns) {
+      int top = -1;
+      for (int j = l.dims.y - 1; j >= 0 && top < 0; --j)
+        if (v->at_index({i, j, k}).density >= 0.5f) top = j;
+      ASSERT_GE(top, 0);
+      const Vec3d c = l.center(i, top, k);
+      ASSERT_NEAR(c.y, t.map_height(c.x, c.z), kVoxel) << "column " << i << ", " << k;
+      EXPECT_TRUE(model::occupies(v->at_index({i, top, k}).type));
+    }
+  EXPECT_EQ(columns, 96 * 80);
+  // deep voxels are bedrock, stored as tiles: far fewer leaves than a dense solid
+  EXPECT_EQ(v->at_index({10, 0, 10}).type, int32_t(ElementType::Rock));
+  EXPECT_LT(v->stats().memory_bytes, uint64_t(l.voxel_count()) * 12 / 2);
+}
+
+TEST(Bake, TerrainWaterFillsBelowTheLevel) {
+  const model::HeightMap map = model::testing::cliff_map(16, 8, 10.0);  // flat at 0 m, a ramp on the right
+  auto p = terrain_params(map, 10.0, 100.0);
+  p.water_level = 15.0;
+  p.water_material = 4;
+  const model::Terrain t(map, p);
+  const auto v = bake_one(t, p.box, 1.0);
+  // flat ground at 10 m (datum −10), water up to 15 m
+  const auto w = v->at({20.0, 12.5, 40.0});
+  EXPECT_EQ(w.type, int32_t(ElementType::Water));
+  EXPECT_EQ(w.material, 4);
+  EXPECT_FLOAT_EQ(w.density, 1.0f);
+  EXPECT_EQ(v->at({20.0, 15.5, 40.0}).density, 0.0f);             // above the water: air
+  EXPECT_NEAR(v->at({20.0, 14.5, 40.0}).density, 1.0f, 1e-6f);    // voxel [14, 15]
+  EXPECT_TRUE(model::occupies(v->at({20.0, 9.5, 40.0}).type));    // the ground below it
+}
+
+TEST(Bake, SlopeRulesPutRockOnTheSteepestColumns) {
+  const model::HeightMap map = model::testing::cliff_map(32, 8, 14.0);
+  auto p = terrain_params(map, 10.0, 300.0);
+  p.rules = {model::MaterialRule{.type = ElementType::Rock, .material = 2, .slope_min = 35, .slope_max = 90}};
+  p.fallback = {.type = ElementType::Vegetation, .material = 1};
+  const model::Terrain t(map, p);
+  const auto v = bake_one(t, p.box, 2.0);
+  const Lattice& l = v->lattice();
+  // for each column, the type of its top voxel against the map's slope there
+  int steep_rock = 0, steep = 0, flat_veg = 0, flat = 0;
+  for (int i = 0; i < l.dims.x; ++i)
+    for (int k = 0; k < l.dims.z; k += 3) {
+      int top = -1;
+      for (int j = l.dims.y - 1; j >= 0 && top < 0; --j)
+        if (v->at_index({i, j, k}).density > 0.0f) top = j;
+      const Vec3d c = l.center(i, top, k);
+      const double s = t.slope_degrees(c.x, c.z);
+      const int32_t type = v->at_index({i, top, k}).type;
+      if (s > 40) steep++, steep_rock += type == int32_t(ElementType::Rock);
+      if (s < 5) flat++, flat_veg += type == int32_t(ElementType::Vegetation);
+    }
+  ASSERT_GT(steep, 100);
+  ASSERT_GT(flat, 100);
+  EXPECT_EQ(steep_rock, steep);
+  EXPECT_EQ(flat_veg, flat);
+}
+
+TEST(Bake, CumulusDensityIsMaxDensityTimesFAtChosenDistances) {
+  model::CumulusParams p;
+  p.box = {{0, 0, 0}, {96, 96, 96}};
+  p.blobs = {{{48.5, 48.5, 48.5}, 36.0}};  // a voxel centre; b/3 = 12, b/2 = 18 voxels
+  p.flat_base = false;
+  p.B = 1.0;
+  p.k = 1.0;
+  p.max_density = 0.9;
+  const model::Cumulus c(p);
+  const auto v = bake_one(c, p.box, 1.0);
+  for (double r : {0.0, 12.0, 18.0, 36.0}) {
+    const float expect = float(0.9 * model::blob_field(r, 36.0));
+    EXPECT_NEAR(v->at({48.5 + r, 48.5, 48.5}).density, expect, 1e-6f) << "r = " << r;
+    EXPECT_NEAR(v->at({48.5, 48.5 - r, 48.5}).density, expect, 1e-6f) << "r = " << r;
+  }
+  EXPECT_FLOAT_EQ(v->at({48.5, 48.5, 48.5}).density, 0.9f);
+  EXPECT_EQ(v->at({48.5 + 36.0, 48.5, 48.5}).type, int32_t(ElementType::Air)) << "F(b) = 0 is not stored";
+  EXPECT_EQ(v->at({48.5 + 12.0, 48.5, 48.5}).type, int32_t(ElementType::Cloud));
+}
+
+TEST(Bake, CumulusFlatBaseExistsWhenAsked) {
+  model::CumulusParams p;
+  p.box = {{0, 100, 0}, {800, 600, 800}};
+  p.blob_count = 60;
+  p.radius_min = 30;
+  p.radius_max = 90;
+  p.base_height = 160.0;
+  p.noise_amplitude = 10;
+  p.seed = 4;
+  const model::Cumulus c(p);
+  const auto v = bake_one(c, p.box, 4.0);
+  std::map<int, int> per_layer;
+  v->for_each_active([&](const Vec3i& ijk, const model::VoxelSample&) { per_layer[ijk.y]++; });
+  ASSERT_FALSE(per_layer.empty());
+  const int lowest = per_layer.begin()->first;
+  EXPECT_GE(v->lattice().center(0, lowest, 0).y, 160.0);
+  EXPECT_LT(v->lattice().center(0, lowest, 0).y, 164.0);
+  EXPECT_GT(per_layer.begin()->second, 300) << "a flat base: many voxels in the lowest layer";
+}
+
+// Priority (SPEC §1): the cloud deck is baked after the terrain, in another volume with
+// another voxel size; no cloud voxel may hold density inside the rock.
+TEST(Bake, CloudNeverOverwritesTerrainAcrossVolumes) {
+  const model::HeightMap map = model::testing::smooth_map(40, 40, 50.0);  // ground 0 … ~200 m
+  auto tp = terrain_params(map, 10.0, 250.0);
+  const model::Terrain terrain(map, tp);
+  const auto ground = bake_one(terrain, tp.box, 4.0);
+
+  model::CloudLayerParams cp;
+  cp.box = {{0, 40, 0}, {400, 240, 400}};
+  cp.y0 = 40;
+  cp.y1 = 240;
+  cp.lower = 40;
+  cp.upper = 40;
+  cp.coverage = 0.8;  // dense: almost every voxel would be cloud
+  cp.fbm.frequency = 1.0 / 80.0;
+  const model::CloudLayer layer(cp);
+  const BakedVolume* earlier[] = {ground.get()};
+  const auto with_priority = bake_one(layer, cp.box, 5.0, earlier);
+  const auto without = bake_one(layer, cp.box, 5.0);
+
+  const Lattice& l = with_priority->lattice();
+  int inside_rock = 0, would_have_been_cloud = 0;
+  for (int i = 0; i < l.dims.x; ++i)
+    for (int j = 0; j < l.dims.y; ++j)
+      for (int k = 0; k < l.dims.z; ++k) {
+        const Vec3d c = l.center(i, j, k);
+        const bool in_rock = model::occupies(ground->at(c).type);
+        const bool deep = c.y < terrain.height(c.x, c.z) - 4.0;  // analytically inside the ground
+        if (!in_rock && !deep) continue;
+        ++inside_rock;
+        ASSERT_EQ(with_priority->at_index({i, j, k}).density, 0.0f) << "cloud inside rock at " << c.x << ", " << c.y << ", " << c.z;
+        would_have_been_cloud += without->at_index({i, j, k}).density > 0.0f;
+      }
+  EXPECT_GT(inside_rock, 5000) << "the terrain must pierce the layer for this test to mean anything";
+  EXPECT_GT(would_have_been_cloud, inside_rock / 2);
+  EXPECT_LT(with_priority->stats().active_voxels, without->stats().active_voxels);
+}
+
+TEST(Bake, SameResultWithOneAndTwoThreads) {
+  model::CloudLayerParams cp;
+  cp.box = {{0, 0, 0}, {300, 100, 300}};
+  cp.y0 = 0;
+  cp.y1 = 100;
+  cp.lower = 30;
+  cp.upper = 30;
+  cp.fbm.frequency = 1.0 / 60.0;
+  const model::CloudLayer layer(cp);
+  const auto collect = [&](int threads) {
+    ThreadLimit limit(threads);
+    const auto v = bake_one(layer, cp.box, 2.0);
+    std::vector<std::pair<Vec3i, model::VoxelSample>> out;
+    v->for_each_active([&](const Vec3i& c, const model::VoxelSample& s) { out.emplace_back(c, s); });
+    return out;
+  };
+  const auto one = collect(1), two = collect(2);
+  ASSERT_GT(one.size(), 100000u);
+  ASSERT_EQ(one.size(), two.size());
+  for (size_t n = 0; n < one.size(); ++n) {
+    ASSERT_EQ(one[n].first, two[n].first);
+    ASSERT_EQ(one[n].second, two[n].second);
+  }
+}
+
+TEST(Bake, ConstantVolumeIsStoredAsTiles) {
+  const model::Constant c({.density = 0.25, .type = ElementType::Cloud, .material = 3});
+  const Box3d box{{-32, -32, -32}, {32, 32, 32}};
+  const auto v = bake_one(c, box, 1.0);
+  EXPECT_EQ(v->stats().active_voxels, uint64_t(64 * 64 * 64));
+  EXPECT_EQ(v->stats().leaf_nodes, 0u);
+  EXPECT_LT(double(v->stats().memory_bytes), 0.35 * 64 * 64 * 64 * 12) << "tiles, not 64³ dense voxels";
+  EXPECT_EQ(v->at({0.3, -7.2, 30.9}), (model::VoxelSample{0.25f, int32_t(ElementType::Cloud), 3}));
+  EXPECT_EQ(v->at({0.3, -32.5, 0.0}).density, 0.0f) << "outside the box";
+}
+
+TEST(Bake, EstimateBoundsTheMemoryAndEmptySpaceCostsNothing) {
+  model::CumulusParams p;
+  p.box = {{0, 0, 0}, {2000, 1000, 2000}};
+  p.blobs = {{{1000, 500, 1000}, 100.0}};
+  p.flat_base = false;
+  const model::Cumulus c(p);
+  const Lattice l = Lattice::fit(p.box, 2.0);
+  const MemoryEstimate e = estimate_memory(c, l);
+  const auto v = bake(c, l, {}, {"c", {}});
+  EXPECT_GE(e.bytes, v->stats().memory_bytes);
+  EXPECT_LT(e.bytes, 4 * v->stats().memory_bytes + (1u << 20));
+  // a 200 m sphere in a 1000 × 500 × 1000 voxel box: only its blocks are stored
+  EXPECT_LT(v->stats().active_voxels, uint64_t(4.2 / 3.0 * kPi * 100 * 100 * 100 / 8));
+  EXPECT_LT(double(v->stats().memory_bytes), 0.02 * double(l.voxel_count()) * 12.0);
+}
+
+TEST(Bake, CancelStopsTheBake) {
+  const model::Constant c({.density = 1.0});
+  model::CloudLayerParams cp;
+  cp.box = {{0, 0, 0}, {200, 100, 200}};
+  cp.y0 = 0;
+  cp.y1 = 100;
+  const model::CloudLayer layer(cp);
+  Progress progress;
+  progress.cancelled = [] { return true; };
+  EXPECT_THROW(bake(layer, Lattice::fit(cp.box, 1.0), {}, {"x", progress}), Cancelled);
+}
+
+}  // namespace
+}  // namespace wg::volume
