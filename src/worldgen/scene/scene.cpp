@@ -132,8 +132,8 @@ MaterialDesc parse_material(TomlReader r) {
 
 ObjectDesc parse_object(TomlReader r, MaterialTable& mt, const fs::path& dir, const std::vector<VolumeDesc>& volumes) {
   ObjectDesc o;
+  r.require("shape", "one of \"sphere\", \"plane\", \"box\", \"mesh\", \"terrain_mesh\"");
   o.shape = r.string("shape", "", {"sphere", "plane", "box", "mesh", "terrain_mesh"});
-  if (!r.has("shape")) r.fail("shape", "is required: one of \"sphere\", \"plane\", \"box\", \"mesh\", \"terrain_mesh\"");
   if (o.shape == "sphere") {
     o.center = r.required_vec3("center");
     o.radius = r.number_positive("radius", 1.0, 1e12, "m");
@@ -155,7 +155,7 @@ ObjectDesc parse_object(TomlReader r, MaterialTable& mt, const fs::path& dir, co
                                    [&](const VolumeDesc& v) { return v.name == o.terrain && v.kind == "terrain"; });
     if (!found) r.fail("terrain", fmt::format("names no terrain volume: \"{}\"", o.terrain));
   }
-  if (!r.has("material")) r.fail("material", "is required (the name of a [[material]])");
+  r.require("material", "the name of a [[material]]");
   o.material = mt.resolve(r, "material", "");
   r.finish();
   return o;

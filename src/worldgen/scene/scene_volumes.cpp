@@ -82,7 +82,7 @@ TerrainDesc parse_terrain(TomlReader& r, MaterialTable& mt, const fs::path& dir,
   for (auto& t : r.tables("rule")) {
     model::MaterialRule rule;
     rule.type = parse_type(t, "type", model::ElementType::Soil);
-    if (!t.has("material")) t.fail("material", "is required (the name of a [[material]])");
+    t.require("material", "the name of a [[material]]");
     rule.material = mt.resolve(t, "material", "");
     std::tie(rule.altitude_min, rule.altitude_max) = t.range("altitude", {-1e300, 1e300}, -1e300, 1e300);
     std::tie(rule.slope_min, rule.slope_max) = t.range("slope", {0.0, 90.0}, 0.0, 90.0);
@@ -128,7 +128,7 @@ model::CumulusParams parse_cumulus(TomlReader& r, MaterialTable& mt, const Volum
     model::Blob blob;
     blob.center = b.required_vec3("center");
     blob.radius = b.number_positive("radius", 0.0, 1e9, "m");
-    if (!b.has("radius")) b.fail("radius", "is required (metres, > 0)");
+    b.require("radius", "metres, > 0");
     b.finish();
     p.blobs.push_back(blob);
   }
@@ -178,8 +178,8 @@ VolumeDesc parse_volume(TomlReader& r, MaterialTable& mt, const fs::path& dir, u
   static const std::regex kName("[A-Za-z0-9_.-]+");
   if (!std::regex_match(v.name, kName) || v.name == "." || v.name == "..")
     r.fail("name", fmt::format("must use only letters, digits, '_', '-' and '.', got \"{}\" (it names the output file)", v.name));
+  r.require("kind", "one of \"terrain\", \"cloud_layer\", \"cumulus\", \"constant\", \"vdb\"");
   v.kind = r.string("kind", "", {"terrain", "cloud_layer", "cumulus", "constant", "vdb", "air_mass"});
-  if (v.kind.empty()) r.fail("kind", "is required: one of \"terrain\", \"cloud_layer\", \"cumulus\", \"constant\", \"vdb\"");
   if (v.kind == "air_mass") r.fail("kind", "\"air_mass\" volumes belong to `worldgen simulate`, which this build does not have yet");
   v.box.lo = r.required_vec3("min");
   v.box.hi = r.required_vec3("max");
@@ -187,7 +187,7 @@ VolumeDesc parse_volume(TomlReader& r, MaterialTable& mt, const fs::path& dir, u
     if (!(v.box.hi[a] > v.box.lo[a]))
       r.fail(fmt::format("max[{}]", a), fmt::format("must exceed min[{}] ({}), got {}", a, v.box.lo[a], v.box.hi[a]));
   v.voxel_size = r.number_positive("voxel_size", 0.0, 1e6, "m");
-  if (!r.has("voxel_size")) r.fail("voxel_size", "is required (metres, > 0)");
+  r.require("voxel_size", "metres, > 0");
   v.priority = r.integer("priority", 0, -1000000, 1000000);
   v.seed = derive_seed(world_seed, "volume:" + v.name);
   if (v.kind == "terrain") v.params = parse_terrain(r, mt, dir, v);

@@ -26,6 +26,20 @@ std::string join(const std::vector<std::string>& v) {
   for (const auto& x : v) s += (s.empty() ? "\"" : ", \"") + x + "\"";
   return s;
 }
+size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t prev = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t cur = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, prev + (a[i - 1] != b[j - 1])});
+      prev = cur;
+    }
+  }
+  return row[b.size()];
+}
 }  // namespace
 
 TomlReader::TomlReader(const toml::table* table, std::string path, std::string file)
@@ -39,6 +53,17 @@ std::string TomlReader::key_path(std::string_view key) const {
 
 void TomlReader::fail(std::string_view key, const std::string& message) const {
   throw KeyError(m_file, key.empty() ? m_path : key_path(key), message);
+}
+
+void TomlReader::require(std::string_view key, std::string_view what) const {
+  if (has(key)) return;
+  if (m_table)
+    for (const auto& [k, v] : *m_table) {
+      (void)v;
+      if (!m_used.contains(k.str()) && edit_distance(k.str(), key) <= 2)
+        fail(k.str(), fmt::format("unknown key (did you mean \"{}\"?)", key));
+    }
+  fail(key, fmt::format("is required ({})", what));
 }
 
 const toml::node* TomlReader::get(std::string_view key) {
@@ -120,8 +145,8 @@ std::string TomlReader::string(std::string_view key, std::string def, const std:
 }
 
 std::string TomlReader::required_string(std::string_view key) {
+  require(key, "a string");
   auto v = opt_string(key);
-  if (!v) fail(key, "is required (a string)");
   if (v->empty()) fail(key, "must not be empty");
   return *v;
 }
@@ -147,9 +172,8 @@ std::optional<Vec3d> TomlReader::opt_vec3(std::string_view key, double lo, doubl
 Vec3d TomlReader::vec3(std::string_view key, Vec3d def, double lo, double hi) { return opt_vec3(key, lo, hi).value_or(def); }
 
 Vec3d TomlReader::required_vec3(std::string_view key) {
-  auto v = opt_vec3(key);
-  if (!v) fail(key, "is required (an array of three numbers)");
-  return *v;
+  require(key, "an array of three numbers");
+  return *opt_vec3(key);
 }
 
 std::vector<double> TomlReader::numbers(std::string_view key, double lo, double hi) {
@@ -226,6 +250,8 @@ void TomlReader::finish() const {
   for (const auto& [k, v] : *m_table) {
     (void)v;
     if (!m_used.contains(k.str())) {
+      for (const auto& u : m_used)
+        if (edit_distance(k.str(), u) <= 2) fail(k.str(), fmt::format("unknown key (did you mean \"{}\"?)", u));
       std::string known;
       for (const auto& u : m_used) known += (known.empty() ? "" : ", ") + u;
       throw KeyError(m_file, key_path(k.str()), fmt::format("unknown key (known here: {})", known.empty() ? "none" : known));

@@ -28,6 +28,8 @@ class TomlReader {
   /// @brief The key path of `key` inside this table ("volume[2].fbm" + ".octaves").
   std::string key_path(std::string_view key) const;
   [[noreturn]] void fail(std::string_view key, const std::string& message) const;
+  /// @brief Fails unless `key` is present; a misspelling of it in the table is named instead.
+  void require(std::string_view key, std::string_view what) const;
 
   double number(std::string_view key, double def, double lo, double hi, std::string_view unit = {});
   std::optional<double> opt_number(std::string_view key, double lo, double hi, std::string_view unit = {});

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package World Generator's build, tests and benchmarks need, and a
+# Python virtual environment (.venv, seeing the system's pyopenvdb and GDAL bindings) for the
+# end-to-end tests. Idempotent: re-running installs nothing new. Run as root.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  build-essential cmake ninja-build pkg-config ccache git
+  libopenvdb-dev libnanovdb-dev libboost-dev libboost-iostreams-dev libembree-dev libtbb-dev
+  libopenimageio-dev libgdal-dev libtomlplusplus-dev libcli11-dev libfmt-dev libhwy-dev
+  libgtest-dev libbenchmark-dev libnoise-dev
+  python3 python3-venv python3-pytest python3-numpy python3-openvdb python3-gdal
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "bootstrap: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y --no-install-recommends "${missing[@]}"
+fi
+
+# Debian's python3-openvdb and python3-gdal work with /usr/bin/python3 only: build the venv on it.
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import trimesh, pytest" 2>/dev/null; then
+  /usr/bin/python3 -m venv --system-site-packages .venv
+  .venv/bin/python -m pip install --quiet --disable-pip-version-check "trimesh>=4,<5"
+fi

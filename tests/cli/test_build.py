@@ -1,0 +1,126 @@
+"""`worldgen build` and `worldgen info` end to end: files, grids, transforms, metadata, the
+insertion priority in the default scene, meshes in a mesh reader, determinism."""
+import json
+import struct
+
+import numpy as np
+import pyopenvdb as vdb
+import pytest
+import trimesh
+
+from conftest import ROOT, run
+
+VOLUMES = ("valley", "deck", "cumulus")
+
+
+def dense(grid):
+    """The grid's active bounding box as a numpy array, with its index origin."""
+    (lo, hi) = grid.evalActiveVoxelBoundingBox()
+    shape = tuple(h - l + 1 for l, h in zip(lo, hi))
+    arr = np.zeros(shape, dtype=np.float32)
+    grid.copyToArray(arr, ijk=lo)
+    return arr, np.array(lo)
+
+
+def test_default_scene_writes_one_vdb_per_volume_and_the_mesh(default_build):
+    out, report, proc = default_build
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted([f"{v}.vdb" for v in VOLUMES] + ["valley.ply"])
+    assert "built 3 volumes" in proc.stdout
+    rep = json.loads(report.read_text())
+    assert [v["name"] for v in rep["volumes"]] == list(VOLUMES)
+    for v in rep["volumes"]:
+        assert v["active_voxels"] > 100_000
+        assert 0 < v["memory_bytes"] <= v["estimated_bytes"]
+        assert v["seconds"] > 0
+
+
+def test_grids_transforms_and_metadata_read_back(default_build):
+    out, _, _ = default_build
+    meta = vdb.readMetadata(str(out / "valley.vdb"))
+    assert meta["worldgen:materials"].split("\n") == ["cloud", "grass", "forest", "rock", "snow", "water"]
+    assert meta["worldgen:kind"] == "terrain"
+    assert meta["worldgen:types"].split("\n")[:5] == ["air", "soil", "rock", "water", "cloud"]
+    # Debian's pyopenvdb cannot open int32 grids; the C++ tests read those back with OpenVDB
+    listed = run("info", out / "valley.vdb", check=True).stdout
+    for grid in ("'density' float", "'type' int32", "'material' int32"):
+        assert f"grid {grid}" in listed
+    deck = vdb.read(str(out / "deck.vdb"), "density")
+    assert deck.gridClass == vdb.GridClass.FOG_VOLUME
+    assert deck.transform.voxelSize() == (40.0, 40.0, 40.0)
+    # voxel (0, 0, 0)'s centre is half a voxel inside the box's min corner [-15000, 400, -16000]
+    assert deck.transform.indexToWorld((0, 0, 0)) == (-14980.0, 420.0, -15980.0)
+    lo, hi = deck.evalActiveVoxelBoundingBox()
+    y0, y1 = 420.0, 1060.0  # the layer's faces
+    assert deck.transform.indexToWorld(lo)[1] >= y0 - 20 and deck.transform.indexToWorld(hi)[1] <= y1 + 20
+    valley = vdb.read(str(out / "valley.vdb"), "density")
+    # fit = "dem": 403 × 344 texels of 74 m × 93 m
+    (vlo, vhi) = valley.evalActiveVoxelBoundingBox()
+    extent_x = (vhi[0] - vlo[0] + 1) * 30.0
+    assert 29_500 < extent_x < 30_500
+
+
+def test_info_describes_the_files(default_build):
+    out, _, _ = default_build
+    proc = run("info", out / "cumulus.vdb", check=True)
+    assert "grid 'density' float class fog volume" in proc.stdout
+    assert "grid 'type' int32" in proc.stdout and "grid 'material' int32" in proc.stdout
+    assert "worldgen:materials = cloud,grass" in proc.stdout
+
+
+def test_ridges_pierce_the_deck_and_no_cloud_sits_inside_the_ground(default_build):
+    out, _, _ = default_build
+    valley = vdb.read(str(out / "valley.vdb"), "density")
+    deck = vdb.read(str(out / "deck.vdb"), "density")
+    v, vlo = dense(valley)
+    d, dlo = dense(deck)
+    # world centres of every deck voxel → the valley voxel containing them
+    ii, jj, kk = np.meshgrid(*(np.arange(n) for n in d.shape), indexing="ij")
+    world = np.stack([ii + dlo[0], jj + dlo[1], kk + dlo[2]], axis=-1) * 40.0 + np.array([-14980.0, 420.0, -15980.0])
+    vidx = np.floor((world - np.array([-15000.0, 0.0, -16000.0])) / 30.0).astype(int) - vlo
+    inside = np.all((vidx >= 0) & (vidx < np.array(v.shape)), axis=-1)
+    ground = np.zeros(d.shape, dtype=bool)
+    sel = vidx[inside]
+    ground[inside] = v[sel[:, 0], sel[:, 1], sel[:, 2]] > 0.0
+    assert ground.sum() > 10_000, "the ridges must reach into the deck"
+    assert np.count_nonzero(d[ground]) == 0, "cloud density inside the ground"
+    assert np.count_nonzero(d[~ground]) > 1_000_000
+
+
+def test_terrain_mesh_loads_in_a_mesh_reader(default_build):
+    out, _, _ = default_build
+    mesh = trimesh.load(out / "valley.ply", force="mesh")
+    assert len(mesh.vertices) > 100_000 and len(mesh.faces) > 200_000
+    lo, hi = mesh.bounds
+    assert lo[0] == pytest.approx(-15000, abs=1) and hi[0] == pytest.approx(-15000 + 403 * 74.4, rel=0.01)
+    assert 0 <= lo[1] and hi[1] < 1000 and hi[1] - lo[1] > 700  # 840 m of relief
+    assert mesh.face_normals[:, 1].mean() > 0.9  # faces point up
+
+
+def test_same_result_with_one_and_two_threads(tmp_path):
+    scene = ROOT / "scenes" / "cumulus_study.toml"
+    for t in (1, 2):
+        run("build", scene, "--out", tmp_path / f"t{t}", "--threads", t, check=True)
+    a = vdb.read(str(tmp_path / "t1" / "puff.vdb"), "density")
+    b = vdb.read(str(tmp_path / "t2" / "puff.vdb"), "density")
+    assert a.activeVoxelCount() == b.activeVoxelCount() > 10_000
+    (da, la), (db, lb) = dense(a), dense(b)
+    assert (la == lb).all() and np.array_equal(da, db)
+
+
+def png_bit_depth(path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height, depth = struct.unpack(">IIB", data[16:25])
+    return width, height, depth
+
+
+def test_procedural_terrain_exports_obj_and_height_maps(tmp_path):
+    out = tmp_path / "out"
+    run("build", ROOT / "scenes" / "procedural.toml", "--out", out, check=True)
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["ridges.obj", "ridges.ply", "ridges.vdb", "ridges_height.exr", "ridges_height.png", "sky.vdb"]
+    assert trimesh.load(out / "ridges.obj", force="mesh").faces.shape[1] == 3
+    w, h, depth = png_bit_depth(out / "ridges_height.png")
+    assert depth == 16 and w > 100 and h > 100
+    assert (out / "ridges_height.exr").read_bytes()[:4] == b"\x76\x2f\x31\x01"  # OpenEXR magic
