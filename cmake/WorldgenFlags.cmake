@@ -9,6 +9,11 @@ add_library(wg_optimize INTERFACE)
 add_library(worldgen::optimize ALIAS wg_optimize)
 if(WG_ARCH)
   target_compile_options(wg_optimize INTERFACE -march=${WG_ARCH})
+  # Highway's AVX2/AVX-512 targets also require AES and CLMUL (every AVX2 CPU has them);
+  # without these flags its static dispatch falls back to SSSE3 (4 lanes).
+  if(WG_ARCH MATCHES "^x86-64-v[34]$")
+    target_compile_options(wg_optimize INTERFACE -maes -mpclmul)
+  endif()
 endif()
 # Same results whatever the optimiser does with contraction: keep FMA contraction on (it is
 # deterministic for one build), never fast-math (it breaks NaN checks and reproducibility).

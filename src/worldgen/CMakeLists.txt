@@ -13,8 +13,9 @@ wg_library(core
   PUBLIC fmt::fmt
   PRIVATE TBB::tbb)
 wg_library(noise
-  SOURCES noise/perlin.cpp noise/fractal.cpp
-  PUBLIC wg_core)
+  SOURCES noise/perlin.cpp noise/perlin_simd.cpp noise/fractal.cpp
+  PUBLIC wg_core
+  PRIVATE hwy::hwy)
 wg_library(model
   SOURCES model/field.cpp model/terrain.cpp model/cloud_layer.cpp model/cumulus.cpp model/constant.cpp
   PUBLIC wg_noise wg_core)

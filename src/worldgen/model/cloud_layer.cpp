@@ -40,20 +40,21 @@ double CloudLayer::zone_factor(double y) const {
   return 1.0;
 }
 
-float CloudLayer::density(const Vec3d& p) const {
+float CloudLayer::density(const Vec3d& p) const { return from_fbm(p, m_fbm.eval3(Vec3f(p))); }
+
+float CloudLayer::from_fbm(const Vec3d& p, float fbm) const {
   const auto& c = m_params;
   if (p.y < c.y0 || p.y > c.y1 || p.x < c.box.lo.x || p.x > c.box.hi.x || p.z < c.box.lo.z || p.z > c.box.hi.z) return 0.0f;
-  const Vec3f q(p);
-  const double base = std::max(double(m_fbm.eval3(q)) + c.coverage, 0.0);
+  const double base = std::max(double(fbm) + c.coverage, 0.0);
   if (base <= 0.0) return 0.0f;
   const double s_lo = p.y - c.y0, s_hi = c.y1 - p.y;
   double d = base;
   if (s_lo < c.lower || s_hi < c.upper) {
+    // outer zones: (s/ΔZ)^n · base · noise01 on a decorrelated domain
     const bool lower_zone = s_lo < c.lower;
     const double falloff = lower_zone ? std::pow(s_lo / c.lower, c.n_lower) : std::pow(s_hi / c.upper, c.n_upper);
-    const Vec3f q01 = q * float(c.fbm.frequency) + noise::kDecorrelate[1];
-    const double n01 = 0.5 * (double(m_perlin01(q01)) + 1.0);
-    d = falloff * base * n01;
+    const Vec3f q01 = Vec3f(p) * float(c.fbm.frequency) + noise::kDecorrelate[1];
+    d = falloff * base * 0.5 * (double(m_perlin01(q01)) + 1.0);
   }
   return float(c.density * d);
 }
@@ -64,12 +65,24 @@ BlockClass CloudLayer::classify(const Box3d& box, VoxelSample&) const {
 }
 
 void CloudLayer::sample_block(const Block& block, VoxelSample* out) const {
+  // batched: one fBm call over the block's 512 positions, then the zone factors
+  float x[kBlockVoxels], y[kBlockVoxels], z[kBlockVoxels], f[kBlockVoxels];
   for (int i = 0; i < kBlockDim; ++i)
     for (int j = 0; j < kBlockDim; ++j)
       for (int k = 0; k < kBlockDim; ++k) {
-        const Vec3d p = block.first + Vec3d(i, j, k) * block.voxel;
-        const float d = density(p);
-        out[block_index(i, j, k)] = d > 0.0f ? VoxelSample{d, int32_t(ElementType::Cloud), m_params.material} : VoxelSample{};
+        const int n = block_index(i, j, k);
+        const Vec3f q(block.first + Vec3d(i, j, k) * block.voxel);
+        x[n] = q.x;
+        y[n] = q.y;
+        z[n] = q.z;
+      }
+  m_fbm.eval3(x, y, z, nullptr, f, kBlockVoxels);
+  for (int i = 0; i < kBlockDim; ++i)
+    for (int j = 0; j < kBlockDim; ++j)
+      for (int k = 0; k < kBlockDim; ++k) {
+        const int n = block_index(i, j, k);
+        const float d = from_fbm(block.first + Vec3d(i, j, k) * block.voxel, f[n]);
+        out[n] = d > 0.0f ? VoxelSample{d, int32_t(ElementType::Cloud), m_params.material} : VoxelSample{};
       }
 }
 

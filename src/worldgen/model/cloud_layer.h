@@ -45,6 +45,8 @@ class CloudLayer final : public Field {
   void sample_block(const Block& block, VoxelSample* out) const override;
 
  private:
+  float from_fbm(const Vec3d& p, float fbm) const;  // the zones applied to an fBm value
+
   CloudLayerParams m_params;
   noise::Fractal m_fbm;
   noise::Perlin m_perlin01;

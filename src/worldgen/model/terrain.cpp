@@ -204,19 +204,33 @@ void Terrain::sample_block(const Block& block, VoxelSample* out) const {
   const double v = block.voxel;
   const bool has_water = m_params.water_level.has_value();
   const double water = m_params.water_level.value_or(0.0);
+  // the surface of the block's 64 columns, the detail in one batched call
+  constexpr int kCols = kBlockDim * kBlockDim;
+  double H[kCols];
+  for (int c = 0; c < kCols; ++c) H[c] = map_height(block.first.x + (c / kBlockDim) * v, block.first.z + (c % kBlockDim) * v);
+  if (m_params.amplitude > 0) {
+    float u[kCols], w[kCols], g[kCols], d[kCols];
+    for (int c = 0; c < kCols; ++c) {
+      const double x = block.first.x + (c / kBlockDim) * v, z = block.first.z + (c % kBlockDim) * v;
+      u[c] = float(kLatticePerTexel * (x - m_params.box.lo.x) / m_sx);
+      w[c] = float(kLatticePerTexel * (z - m_params.box.lo.z) / m_sz);
+      g[c] = float(steepness(x, z));
+    }
+    m_fractal.eval2(u, w, g, d, kCols);
+    for (int c = 0; c < kCols; ++c) H[c] += m_params.amplitude * (double(d[c]) - detail_mean(g[c])) / m_sigma0;
+  }
   for (int i = 0; i < kBlockDim; ++i)
     for (int k = 0; k < kBlockDim; ++k) {
-      // one surface evaluation per column
       const double x = block.first.x + i * v, z = block.first.z + k * v;
-      const double H = height(x, z);
-      const MaterialRule& rule = rule_at(H, slope_degrees(x, z));
+      const double h = H[i * kBlockDim + k];
+      const MaterialRule& rule = rule_at(h, slope_degrees(x, z));
       for (int j = 0; j < kBlockDim; ++j) {
         const double yc = block.first.y + j * v, bottom = yc - 0.5 * v;
         VoxelSample& s = out[block_index(i, j, k)];
         // fractional coverage of the voxel by the ground: its iso-surface 0.5 lies at y = H
-        const double cover = std::clamp((H - bottom) / v, 0.0, 1.0);
+        const double cover = std::clamp((h - bottom) / v, 0.0, 1.0);
         if (cover > 0.0) {
-          const bool deep = H - yc > m_params.surface_depth;
+          const bool deep = h - yc > m_params.surface_depth;
           s = deep ? VoxelSample{float(cover), int32_t(m_params.bedrock_type), m_params.bedrock_material}
                    : VoxelSample{float(cover), int32_t(rule.type), rule.material};
         } else if (has_water && bottom < water) {

@@ -121,12 +121,87 @@ float Fractal::eval2(float x, float y, float g) const {
   return evaluate([&](float s) { return m_perlin.noise2(qx * s, qy * s); }, g);
 }
 
+// Batched evaluation, octave-major over chunks: each octave is one batched (SIMD) noise call
+// over the chunk, the per-kind recurrences run on arrays.
+template <typename NoiseBatch>
+void Fractal::evaluate_batch(NoiseBatch&& noise, const float* g, float* out, size_t n) const {
+  const int oct = m_params.octaves;
+  const float* w = m_weights.data();
+  float nv[kChunk], weight[kChunk], gv[kChunk];
+  for (size_t c0 = 0; c0 < n; c0 += kChunk) {
+    const size_t m = std::min(kChunk, n - c0);
+    for (size_t i = 0; i < m; ++i) gv[i] = g ? g[c0 + i] : 0.0f;
+    float* res = out + c0;
+    float scale = 1.0f;
+    for (int o = 0; o < oct; ++o, scale *= m_lacunarity) {
+      noise(c0, m, scale, nv);
+      const float wo = w[o];
+      switch (m_params.kind) {
+        case FractalKind::Fbm:
+          for (size_t i = 0; i < m; ++i) res[i] = (o == 0 ? 0.0f : res[i]) + wo * nv[i];
+          break;
+        case FractalKind::Multifractal:
+          for (size_t i = 0; i < m; ++i) res[i] = (o == 0 ? 1.0f : res[i]) * ((nv[i] + m_offset + gv[i]) * wo);
+          break;
+        case FractalKind::HybridMultifractal:
+          for (size_t i = 0; i < m; ++i) {
+            const float signal = (nv[i] + m_offset + gv[i]) * wo;
+            if (o == 0) {
+              res[i] = weight[i] = signal;
+            } else {
+              const float wt = std::min(weight[i], 1.0f);
+              res[i] += wt * signal;
+              weight[i] = wt * signal;
+            }
+          }
+          break;
+        case FractalKind::RidgedMultifractal:
+          for (size_t i = 0; i < m; ++i) {
+            float signal = m_offset + gv[i] - std::fabs(nv[i]);
+            signal *= signal;
+            if (o == 0) {
+              res[i] = signal;
+            } else {
+              signal *= std::clamp(weight[i] * m_gain, 0.0f, 1.0f);
+              res[i] += signal * wo;
+            }
+            weight[i] = signal;  // the previous octave's signal feeds the next weight
+          }
+          break;
+        case FractalKind::HeteroTerrain:
+          for (size_t i = 0; i < m; ++i)
+            res[i] = o == 0 ? m_offset + gv[i] + nv[i] : res[i] + (nv[i] + m_offset + gv[i]) * wo * res[i];
+          break;
+      }
+    }
+  }
+}
+
 void Fractal::eval3(const float* x, const float* y, const float* z, const float* g, float* out, size_t n) const {
-  for (size_t i = 0; i < n; ++i) out[i] = eval3({x[i], y[i], z[i]}, g ? g[i] : 0.0f);
+  float qx[kChunk], qy[kChunk], qz[kChunk];
+  evaluate_batch(
+      [&](size_t c0, size_t m, float s, float* nv) {
+        for (size_t i = 0; i < m; ++i) {
+          qx[i] = x[c0 + i] * m_frequency * s;
+          qy[i] = y[c0 + i] * m_frequency * s;
+          qz[i] = z[c0 + i] * m_frequency * s;
+        }
+        m_perlin.noise3(qx, qy, qz, nv, m);
+      },
+      g, out, n);
 }
 
 void Fractal::eval2(const float* x, const float* y, const float* g, float* out, size_t n) const {
-  for (size_t i = 0; i < n; ++i) out[i] = eval2(x[i], y[i], g ? g[i] : 0.0f);
+  float qx[kChunk], qy[kChunk];
+  evaluate_batch(
+      [&](size_t c0, size_t m, float s, float* nv) {
+        for (size_t i = 0; i < m; ++i) {
+          qx[i] = x[c0 + i] * m_frequency * s;
+          qy[i] = y[c0 + i] * m_frequency * s;
+        }
+        m_perlin.noise2(qx, qy, nv, m);
+      },
+      g, out, n);
 }
 
 float turbulence(const Perlin& perlin, const Vec3f& p, int octaves) {

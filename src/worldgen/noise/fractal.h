@@ -64,6 +64,8 @@ class Fractal {
 
  private:
   template <typename NoiseFn> float evaluate(NoiseFn&& noise, float g) const;
+  template <typename NoiseBatch> void evaluate_batch(NoiseBatch&& noise, const float* g, float* out, size_t n) const;
+  static constexpr size_t kChunk = 256;
 
   FractalParams m_params;
   Perlin m_perlin;

@@ -4,6 +4,7 @@
 #include <worldgen/noise/fractal.h>
 
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -169,6 +170,37 @@ TEST(Fractal, DeterministicPerSeed) {
   for (const Vec3f& p : kPoints) {
     EXPECT_EQ(a.eval3(p), b.eval3(p));
     EXPECT_NE(a.eval3(p), c.eval3(p));
+  }
+}
+
+}  // namespace
+}  // namespace wg::noise
+
+namespace wg::noise {
+namespace {
+
+TEST(Fractal, BatchedEvaluationEqualsScalarForEveryKind) {
+  constexpr size_t N = 777;
+  std::vector<float> x(N), y(N), z(N), g(N), out(N);
+  for (size_t i = 0; i < N; ++i) {
+    x[i] = 0.913f * float(i) - 200.0f;
+    y[i] = 0.377f * float(i);
+    z[i] = -0.271f * float(i) + 9.0f;
+    g[i] = float(i % 11) / 10.0f;
+  }
+  for (auto kind : {FractalKind::Fbm, FractalKind::Multifractal, FractalKind::HybridMultifractal,
+                    FractalKind::RidgedMultifractal, FractalKind::HeteroTerrain}) {
+    const Fractal f({.kind = kind, .octaves = 7, .lacunarity = 1.9, .H = 0.6, .offset = 0.8, .frequency = 0.11}, 5);
+    f.eval3(x.data(), y.data(), z.data(), g.data(), out.data(), N);
+    for (size_t i = 0; i < N; ++i) {
+      const float ref = f.eval3({x[i], y[i], z[i]}, g[i]);
+      ASSERT_NEAR(out[i], ref, 1e-4f * std::max(1.0f, std::fabs(ref))) << fractal_kind_name(kind) << " 3D at " << i;
+    }
+    f.eval2(x.data(), z.data(), g.data(), out.data(), N);
+    for (size_t i = 0; i < N; ++i) {
+      const float ref = f.eval2(x[i], z[i], g[i]);
+      ASSERT_NEAR(out[i], ref, 1e-4f * std::max(1.0f, std::fabs(ref))) << fractal_kind_name(kind) << " 2D at " << i;
+    }
   }
 }
 

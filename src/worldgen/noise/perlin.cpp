@@ -36,7 +36,10 @@ Perlin::Perlin(uint64_t seed) : m_seed(seed) {
     Pcg32 rng(derive_seed(seed, "perlin.permutation"));
     for (uint32_t i = 255; i > 0; --i) std::swap(table[i], table[rng.next_below(i + 1)]);
   }
-  for (size_t i = 0; i < 512; ++i) m_perm[i] = table[i & 255];
+  for (size_t i = 0; i < 512; ++i) {
+    m_perm[i] = table[i & 255];
+    m_perm32[i] = table[i & 255];
+  }
 }
 
 const std::array<std::array<int8_t, 3>, 16>& Perlin::gradient_table() {
@@ -49,11 +52,15 @@ const std::array<std::array<int8_t, 3>, 16>& Perlin::gradient_table() {
 }
 
 void Perlin::noise3(const float* x, const float* y, const float* z, float* out, size_t n) const {
-  for (size_t i = 0; i < n; ++i) out[i] = noise3(x[i], y[i], z[i]);
+  size_t done = 0;
+  perlin_noise3_simd(m_perm32.data(), x, y, z, out, n, done);
+  for (size_t i = done; i < n; ++i) out[i] = noise3(x[i], y[i], z[i]);
 }
 
 void Perlin::noise2(const float* x, const float* y, float* out, size_t n) const {
-  for (size_t i = 0; i < n; ++i) out[i] = noise2(x[i], y[i]);
+  size_t done = 0;
+  perlin_noise2_simd(m_perm32.data(), x, y, out, n, done);
+  for (size_t i = done; i < n; ++i) out[i] = noise2(x[i], y[i]);
 }
 
 }  // namespace wg::noise

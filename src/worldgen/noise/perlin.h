@@ -39,8 +39,14 @@ class Perlin {
 
  private:
   uint64_t m_seed;
-  std::array<uint8_t, 512> m_perm{};  // the table twice, so perm[i + 1] never wraps
+  std::array<uint8_t, 512> m_perm{};    // the table twice, so perm[i + 1] never wraps
+  std::array<int32_t, 512> m_perm32{};  // the same as int32, for SIMD gathers
 };
+
+/// @brief SIMD kernels (perlin_simd.cpp): fill out[0, done) with done a multiple of the lane
+/// count; the caller finishes the tail with the scalar path.
+void perlin_noise3_simd(const int32_t* perm, const float* x, const float* y, const float* z, float* out, size_t n, size_t& done);
+void perlin_noise2_simd(const int32_t* perm, const float* x, const float* y, float* out, size_t n, size_t& done);
 
 // ---------------------------------------------------------------------------------------
 namespace detail {

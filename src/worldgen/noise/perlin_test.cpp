@@ -3,6 +3,7 @@
 #include <worldgen/noise/perlin.h>
 
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -120,6 +121,30 @@ TEST(Perlin, TwoDRangeAndMean) {
   EXPECT_GT(s2 / N, 0.03);
   EXPECT_GE(lo, -1.5);
   EXPECT_LE(hi, 1.5);
+}
+
+}  // namespace
+}  // namespace wg::noise
+
+namespace wg::noise {
+namespace {
+
+// The SIMD batch is the scalar algorithm lane by lane: equal up to FMA contraction.
+TEST(Perlin, BatchedSimdEqualsScalar) {
+  for (uint64_t seed : {0ull, 7ull}) {
+    const Perlin n(seed);
+    constexpr size_t N = 10007;  // not a multiple of the lane count: the scalar tail runs too
+    std::vector<float> x(N), y(N), z(N), out3(N), out2(N);
+    uint32_t s = 99;
+    const auto rnd = [&] { s = s * 1664525u + 1013904223u; return (float(s >> 8) * 0x1p-24f - 0.5f) * 600.0f; };
+    for (size_t i = 0; i < N; ++i) x[i] = rnd(), y[i] = rnd(), z[i] = rnd();
+    n.noise3(x.data(), y.data(), z.data(), out3.data(), N);
+    n.noise2(x.data(), z.data(), out2.data(), N);
+    for (size_t i = 0; i < N; ++i) {
+      ASSERT_NEAR(out3[i], n.noise3(x[i], y[i], z[i]), 2e-6f) << i;
+      ASSERT_NEAR(out2[i], n.noise2(x[i], z[i]), 2e-6f) << i;
+    }
+  }
 }
 
 }  // namespace

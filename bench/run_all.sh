@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Every benchmark figure of the issue notes, in one run on this machine: noise beside libnoise
+# and FastNoiseLite, bake throughput per volume kind, the default scene's build time and peak
+# memory. Needs scripts/build.sh done and `.venv/bin/pip install pyfastnoiselite`.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
+echo "== noise (Google Benchmark; items_per_second = samples/s)"
+./build/bench/wg_bench_noise --benchmark_min_time=0.5 2>/dev/null | grep BM_
+echo "== FastNoiseLite, same grid"
+.venv/bin/python bench/noise_peers.py
+echo "== bake (items_per_second = lattice voxels/s)"
+./build/bench/wg_bench_bake --benchmark_min_time=0.5 2>/dev/null | grep BM_
+echo "== default scene: worldgen build (wall seconds, peak resident memory)"
+bash bench/default_scene.sh
