@@ -2,7 +2,11 @@
 // its key path (SCENE-FORMAT.md). The command-line tests repeat the mistakes end to end.
 #include <worldgen/scene/scene.h>
 
+#include <filesystem>
+
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <worldgen/core/error.h>
 #include <worldgen/scene/build.h>
@@ -127,6 +131,55 @@ voxel_size = 1.0
     EXPECT_NE(std::string(e.what()).find("world.memory_budget_mib"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("big"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace wg::scene
+
+namespace wg::scene {
+namespace {
+
+// kind = "vdb": a grid written by one build is read back, fitted into another box, and baked
+// onto the new lattice by the generic baker.
+TEST(Scene, VdbVolumeImportsAGridFittedIntoItsBox) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / fmt::format("wg_vdbimport_{}", ::getpid());
+  fs::create_directories(dir);
+  const Scene first = parse_scene(R"(
+[[volume]]
+name = "ball"
+kind = "cumulus"
+min = [0, 0, 0]
+max = [40, 40, 40]
+voxel_size = 1.0
+flat_base = false
+blobs = [{center = [20, 20, 20], radius = 15}]
+B = 1.0
+)", dir / "a.toml");
+  BuildOptions opt;
+  opt.out_dir = dir / "a";
+  build(first, opt);
+  const Scene second = parse_scene(R"(
+[[volume]]
+name = "copy"
+kind = "vdb"
+file = "a/ball.vdb"
+fit = true
+min = [100, 0, 100]
+max = [180, 80, 180]
+voxel_size = 2.0
+)", dir / "b.toml");
+  const World w = bake_world(second, {});
+  ASSERT_EQ(w.volumes.size(), 1u);
+  const auto& v = *w.volumes[0];
+  // the ball's active voxels span [5, 35] m; fitted onto 80 m the scale is 8/3 and the
+  // ball's centre maps to the new box's centre, its value F(≈0) = 1
+  EXPECT_NEAR(v.at({140.0, 40.0, 140.0}).density, 1.0f, 0.01f);
+  EXPECT_EQ(v.at({140.0, 40.0, 140.0}).type, int32_t(model::ElementType::Cloud));
+  // the voxel centred at x = 167 m samples the source at 20 + 27·3/8 = 30.125 m: F(10.125/15)
+  EXPECT_NEAR(v.at({167.0, 41.0, 141.0}).density, model::blob_field(std::sqrt(10.125 * 10.125 + 2 * 0.375 * 0.375), 15.0), 0.01);
+  EXPECT_LT(v.at({179.0, 41.0, 141.0}).density, 0.01f);  // source r = 14.6 m: the edge of the ball
+  fs::remove_all(dir);
 }
 
 }  // namespace
