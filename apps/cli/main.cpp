@@ -12,6 +12,7 @@
 #include <worldgen/core/parallel.h>
 #include <worldgen/io/vdb_io.h>
 #include <worldgen/scene/build.h>
+#include <worldgen/scene/render.h>
 #include <worldgen/scene/scene.h>
 
 #include "progress_bar.h"
@@ -44,6 +45,25 @@ int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::st
   return 0;
 }
 
+int run_render(const fs::path& scene_file, wg::scene::RenderOptions opt, const std::string& report, int threads) {
+  wg::ThreadLimit limit(threads);
+  const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
+  wg::cli::ProgressBar bar;
+  opt.progress.report = [&](std::string_view stage, double f) { bar.update(stage, f); };
+  opt.progress.cancelled = [] { return g_interrupted != 0; };
+  opt.log = [&](const std::string& line) {
+    bar.finish_line();
+    fmt::print(stderr, "{}\n", line);
+  };
+  const auto rep = wg::scene::render(scene, opt);
+  bar.finish_line();
+  if (!report.empty()) wg::write_file_atomic(report, rep.to_json());
+  fmt::print("wrote {} ({} × {}, {} spp, {}) in {:.2f} s: {:.2f} s bake, {:.2f} s light cache, {:.2f} s render; {} rays traced\n",
+             opt.image.string(), rep.width, rep.height, rep.spp, rep.integrator, rep.seconds, rep.bake_seconds,
+             rep.stats.cache_seconds, rep.stats.seconds - rep.stats.cache_seconds, rep.rays());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -60,6 +80,23 @@ int main(int argc, char** argv) {
   build->add_option("--report", report, "Write a JSON report: per volume its active voxels, memory and seconds");
   build->add_option("--threads", threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
 
+  auto* render = app.add_subcommand("render", "Render a scene (baking its volumes) to a PNG (sRGB) or EXR (linear) image");
+  fs::path render_scene;
+  wg::scene::RenderOptions ropt;
+  std::string integrator, render_report;
+  int spp = 0, width = 0, height = 0, render_threads = 0;
+  uint64_t seed = 0;
+  render->add_option("scene", render_scene, "Scene file (TOML)")->required()->check(CLI::ExistingFile);
+  render->add_option("-o,--output", ropt.image, "Output image, .png or .exr")->required();
+  auto* integrator_opt = render->add_option("--integrator", integrator, "raycast (the paper's hybrid ray tracer) | volpath");
+  auto* spp_opt = render->add_option("--spp", spp, "Samples per pixel (overrides render.spp)");
+  auto* width_opt = render->add_option("--width", width, "Image width (overrides camera.width)");
+  auto* height_opt = render->add_option("--height", height, "Image height (overrides camera.height)");
+  render->add_option("--threads", render_threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
+  auto* seed_opt = render->add_option("--seed", seed, "Sampler seed (overrides world.seed)");
+  render->add_option("--aov", ropt.aovs, "Extra images: depth, transmittance (IMAGE_<aov>.exr)")->delimiter(',');
+  render->add_option("--report", render_report, "Write a JSON report: seconds, spp, rays");
+
   auto* info = app.add_subcommand("info", "Describe a .vdb file: grids, voxel counts, transforms, metadata");
   info->add_option("file", vdb_file, "OpenVDB file")->required()->check(CLI::ExistingFile);
 
@@ -72,6 +109,14 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_sigint);
   try {
     if (*build) return run_build(scene_file, out_dir, report, threads);
+    if (*render) {
+      if (*integrator_opt) ropt.integrator = integrator;
+      if (*spp_opt) ropt.spp = spp;
+      if (*width_opt) ropt.width = width;
+      if (*height_opt) ropt.height = height;
+      if (*seed_opt) ropt.seed = seed;
+      return run_render(render_scene, ropt, render_report, render_threads);
+    }
     if (*info) {
       fmt::print("{}", wg::io::describe_vdb(vdb_file));
       return 0;

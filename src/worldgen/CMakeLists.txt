@@ -20,14 +20,22 @@ wg_library(model
   SOURCES model/field.cpp model/terrain.cpp model/cloud_layer.cpp model/cumulus.cpp model/constant.cpp
   PUBLIC wg_noise wg_core)
 wg_library(volume
-  SOURCES volume/bake.cpp volume/vdb_field.cpp
+  SOURCES volume/bake.cpp volume/vdb_field.cpp volume/render_volume.cpp
   PUBLIC wg_model wg_core
   PRIVATE OpenVDB::openvdb Imath::Imath TBB::tbb)
 wg_library(io
-  SOURCES io/heightmap_io.cpp io/mesh_io.cpp io/vdb_io.cpp
+  SOURCES io/heightmap_io.cpp io/mesh_io.cpp io/mesh_read.cpp io/vdb_io.cpp io/image_io.cpp
   PUBLIC wg_volume wg_model wg_core
   PRIVATE PkgConfig::OIIO GDAL::GDAL OpenVDB::openvdb)
+wg_library(geometry
+  SOURCES geometry/geometry.cpp
+  PUBLIC wg_core
+  PRIVATE embree)
+wg_library(render
+  SOURCES render/camera.cpp render/light_cache.cpp render/raycast.cpp
+  PUBLIC wg_geometry wg_volume wg_core
+  PRIVATE TBB::tbb)
 wg_library(scene
-  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp
-  PUBLIC wg_volume wg_model wg_core tomlplusplus::tomlplusplus
+  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render.cpp
+  PUBLIC wg_render wg_volume wg_model wg_core tomlplusplus::tomlplusplus
   PRIVATE wg_io)

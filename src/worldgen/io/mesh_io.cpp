@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void write_ply(const fs::path& tmp, const model::TriangleMesh& m) {
+void write_ply(const fs::path& tmp, const TriangleMesh& m) {
   std::ofstream out(tmp, std::ios::binary);
   const size_t nf = m.indices.size() / 3;
   out << "ply\nformat binary_little_endian 1.0\ncomment worldgen terrain mesh, metres, y up\n"
@@ -36,7 +36,7 @@ void write_ply(const fs::path& tmp, const model::TriangleMesh& m) {
   if (!out) throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
 }
 
-void write_obj(const fs::path& tmp, const model::TriangleMesh& m) {
+void write_obj(const fs::path& tmp, const TriangleMesh& m) {
   auto out = fmt::output_file(tmp.string());
   out.print("# worldgen terrain mesh, metres, y up\n");
   for (const auto& p : m.positions) out.print("v {} {} {}\n", p.x, p.y, p.z);
@@ -50,7 +50,7 @@ void write_obj(const fs::path& tmp, const model::TriangleMesh& m) {
 
 }  // namespace
 
-void write_mesh(const fs::path& path, const model::TriangleMesh& mesh) {
+void write_mesh(const fs::path& path, const TriangleMesh& mesh) {
   const auto ext = path.extension().string();
   if (ext != ".ply" && ext != ".obj") throw InputError(fmt::format("{}: meshes are written as .ply or .obj", path.string()));
   AtomicFile file(path);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <worldgen/core/math.h>
+#include <worldgen/core/mesh.h>
 #include <worldgen/model/field.h>
 #include <worldgen/model/heightmap.h>
 #include <worldgen/noise/fractal.h>
@@ -52,12 +53,7 @@ struct TerrainParams {
   void validate() const;
 };
 
-/// @brief Triangle mesh, indexed, with per-vertex normals (y up).
-struct TriangleMesh {
-  std::vector<Vec3f> positions;
-  std::vector<Vec3f> normals;
-  std::vector<uint32_t> indices;  ///< three per triangle, counter-clockwise seen from above
-};
+using wg::TriangleMesh;
 
 class Terrain final : public Field {
  public:

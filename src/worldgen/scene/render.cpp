@@ -1,0 +1,162 @@
+#include <worldgen/scene/render.h>
+
+#include <chrono>
+
+#include <worldgen/core/atomic_file.h>
+#include <worldgen/core/error.h>
+#include <worldgen/io/image_io.h>
+#include <worldgen/io/mesh_io.h>
+
+namespace wg::scene {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Vec3f f3(const Vec3d& v) { return Vec3f(v); }
+
+render::Material to_render(const MaterialDesc& m) {
+  render::Material r;
+  r.color = f3(m.color);
+  r.kd = float(m.kd);
+  r.ks = float(m.ks);
+  r.shininess = float(m.shininess);
+  r.kr = float(m.kr);
+  r.kt = float(m.kt);
+  r.ior = float(m.ior);
+  r.sigma_s = float(m.sigma_s);
+  r.sigma_a = float(m.sigma_a);
+  r.g = float(m.phase_g);
+  r.emission = f3(m.emission);
+  return r;
+}
+
+}  // namespace
+
+std::string RenderReport::to_json() const {
+  return fmt::format(
+      "{{\n  \"scene\": \"{}\",\n  \"image\": \"{}\",\n  \"integrator\": \"{}\",\n  \"width\": {},\n  \"height\": {},\n"
+      "  \"spp\": {},\n  \"seconds\": {:.3f},\n  \"bake_seconds\": {:.3f},\n  \"setup_seconds\": {:.3f},\n"
+      "  \"render_seconds\": {:.3f},\n  \"light_cache_seconds\": {:.3f},\n  \"rays\": {},\n  \"camera_rays\": {},\n"
+      "  \"shadow_rays\": {},\n  \"secondary_rays\": {},\n  \"light_cache_rays\": {},\n"
+      "  \"volume_march_seconds\": {:.3f},\n  \"geometry_seconds\": {:.3f}\n}}\n",
+      scene, image, integrator, width, height, spp, seconds, bake_seconds, setup_seconds, stats.seconds, stats.cache_seconds,
+      rays(), stats.camera_rays, stats.shadow_rays, stats.secondary_rays, stats.cache_rays, stats.volume_seconds,
+      stats.geometry_seconds);
+}
+
+render::RenderScene make_render_scene(const Scene& scene, const World& world) {
+  render::RenderScene rs;
+  const auto& c = scene.camera;
+  rs.camera = {f3(c.position), f3(c.look_at), f3(c.up), float(c.fov), c.width, c.height};
+  rs.sky = {f3(scene.sky.zenith), f3(scene.sky.horizon)};
+  for (const auto& l : scene.lights) {
+    render::Light r;
+    if (l.kind == "sun") {
+      r.kind = render::Light::Kind::Sun;
+      r.direction = normalize(f3(l.direction));
+      r.power = f3(l.irradiance);
+    } else {
+      r.kind = render::Light::Kind::Point;
+      r.position = f3(l.position);
+      r.power = f3(l.intensity);
+    }
+    rs.lights.push_back(r);
+  }
+  for (const auto& m : scene.materials) rs.materials.push_back(to_render(m));
+  for (const auto& v : world.volumes) rs.volumes.push_back(std::make_unique<volume::RenderVolume>(*v));
+  rs.geometry = std::make_unique<geometry::GeometryScene>();
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const ObjectDesc& o = scene.objects[i];
+    if (o.shape == "sphere") rs.geometry->add_sphere(f3(o.center), float(o.radius), o.material);
+    else if (o.shape == "plane") rs.geometry->add_plane(f3(o.point), f3(o.normal), o.material);
+    else if (o.shape == "box") rs.geometry->add_box({f3(o.box.lo), f3(o.box.hi)}, o.material);
+    else if (o.shape == "mesh") {
+      try {
+        rs.geometry->add_mesh(io::read_mesh(o.file), o.material);
+      } catch (const InputError& e) {
+        throw KeyError(scene.file.string(), fmt::format("object[{}].file", i), e.what());
+      }
+    } else {
+      for (const auto& inst : world.instances)
+        if (inst.desc->name == o.terrain && inst.terrain) {
+          const double texel = std::min(inst.terrain->texel_size_x(), inst.terrain->texel_size_z());
+          rs.geometry->add_mesh(inst.terrain->mesh(std::min(inst.desc->voxel_size, texel)), o.material);
+        }
+    }
+  }
+  rs.geometry->commit();
+  return rs;
+}
+
+RenderReport render(const Scene& scene, const RenderOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string file = scene.file.string();
+  // the options first: nothing is baked for a bad command line
+  const auto ext = opt.image.extension().string();
+  if (ext != ".png" && ext != ".exr")
+    throw InputError(fmt::format("-o {}: the image must end in .png (sRGB) or .exr (linear)", opt.image.string()));
+  if (!opt.image.parent_path().empty() && !fs::is_directory(opt.image.parent_path()))
+    throw InputError(fmt::format("-o {}: no such folder: {}", opt.image.string(), opt.image.parent_path().string()));
+  const std::string integrator = opt.integrator.value_or(scene.render.integrator);
+  if (integrator != "raycast" && integrator != "volpath")
+    throw InputError(fmt::format("--integrator: must be \"raycast\" or \"volpath\", got \"{}\"", integrator));
+  if (integrator == "volpath")
+    throw InputError(fmt::format("{}: render.integrator: \"volpath\" (multiple scattering) is not in this build yet; use \"raycast\"", file));
+  const int spp = opt.spp.value_or(scene.render.spp);
+  if (spp < 1 || spp > 65536) throw InputError(fmt::format("--spp: must be in [1, 65536], got {}", spp));
+  for (auto [name, v] : {std::pair{"--width", opt.width}, std::pair{"--height", opt.height}})
+    if (v && (*v < 1 || *v > 16384)) throw InputError(fmt::format("{}: must be in [1, 16384], got {}", name, *v));
+  for (const auto& a : opt.aovs)
+    if (a != "depth" && a != "transmittance") throw InputError(fmt::format("--aov: must be \"depth\" or \"transmittance\", got \"{}\"", a));
+  if (scene.lights.empty() && scene.sky.zenith == Vec3d(0.0) && scene.sky.horizon == Vec3d(0.0) && opt.log)
+    opt.log("warning: the scene has no light and a black sky: the image will be black");
+
+  RenderReport rep;
+  rep.scene = file;
+  rep.image = opt.image.string();
+  rep.integrator = integrator;
+  const World world = bake_world(scene, opt.progress);
+  rep.bake_seconds = since(t0);
+
+  const auto t1 = std::chrono::steady_clock::now();
+  render::RenderScene rs = make_render_scene(scene, world);
+  if (opt.width) rs.camera.width = *opt.width;
+  if (opt.height) rs.camera.height = *opt.height;
+  rep.setup_seconds = since(t1);
+  rep.width = rs.camera.width;
+  rep.height = rs.camera.height;
+  rep.spp = spp;
+
+  render::RenderSettings set;
+  set.spp = spp;
+  set.max_depth = scene.render.max_depth;
+  set.seed = opt.seed.value_or(scene.world.seed);
+  set.aov_depth = std::find(opt.aovs.begin(), opt.aovs.end(), "depth") != opt.aovs.end();
+  set.aov_transmittance = std::find(opt.aovs.begin(), opt.aovs.end(), "transmittance") != opt.aovs.end();
+  set.light_cache_cell = opt.light_cache_cell;
+  set.progress = opt.progress;
+  const render::Film film = render::render_raycast(rs, set, rep.stats);
+
+  // write every output to its temporary, then move them all into place
+  std::vector<std::unique_ptr<AtomicFile>> outs;
+  const auto stage = [&](const fs::path& p) {
+    outs.push_back(std::make_unique<AtomicFile>(p));
+    rep.files.push_back(p.string());
+    return outs.back()->temp_path();
+  };
+  io::write_image(stage(opt.image), film.width, film.height, 3, film.rgb);
+  const fs::path stem = opt.image.parent_path() / opt.image.stem();
+  if (set.aov_depth) io::write_image(stage(stem.string() + "_depth.exr"), film.width, film.height, 1, film.depth);
+  if (set.aov_transmittance)
+    io::write_image(stage(stem.string() + "_transmittance.exr"), film.width, film.height, 1, film.transmittance);
+  for (auto& o : outs) o->commit();
+  rep.seconds = since(t0);
+  return rep;
+}
+
+}  // namespace wg::scene
