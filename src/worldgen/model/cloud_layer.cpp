@@ -19,6 +19,7 @@ void CloudLayerParams::validate() const {
   require_range("n_upper", n_upper, 0.0, 16.0);
   require_range("coverage", coverage, -2.0, 2.0);
   require_range("density", density, 0.0, 1e3);
+  require_range("edge_falloff", edge_falloff, 0.0, 1e6);
   try {
     fbm.validate();
   } catch (const ParamError& e) {
@@ -55,6 +56,12 @@ float CloudLayer::from_fbm(const Vec3d& p, float fbm) const {
     const double falloff = lower_zone ? std::pow(s_lo / c.lower, c.n_lower) : std::pow(s_hi / c.upper, c.n_upper);
     const Vec3f q01 = Vec3f(p) * float(c.fbm.frequency) + noise::kDecorrelate[1];
     d = falloff * base * 0.5 * (double(m_perlin01(q01)) + 1.0);
+  }
+  if (c.edge_falloff > 0.0) {
+    // fade toward the box's four sides (smoothstep of the distance to the nearest side)
+    const double e = std::min({p.x - c.box.lo.x, c.box.hi.x - p.x, p.z - c.box.lo.z, c.box.hi.z - p.z}) / c.edge_falloff;
+    const double s = std::clamp(e, 0.0, 1.0);
+    d *= s * s * (3.0 - 2.0 * s);
   }
   return float(c.density * d);
 }

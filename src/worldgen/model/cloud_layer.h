@@ -23,6 +23,7 @@ struct CloudLayerParams {
   double n_upper = 1.0;   ///< `n_upper`, falloff exponent of the upper zone, [0, 16]
   double coverage = 0.0;  ///< `coverage`, bias added to fBm before clamping, [−2, 2]
   double density = 1.0;   ///< `density`, D, density scale, [0, 1e3]
+  double edge_falloff = 0.0;  ///< `edge_falloff`, m: density fades to 0 over this distance from the box's sides, [0, 1e6]
   noise::FractalParams fbm{.kind = noise::FractalKind::Fbm, .octaves = 6, .lacunarity = 2.0, .H = 0.5,
                            .frequency = 1.0 / 500.0};  ///< `fbm` table (frequency in 1/m)
   int32_t material = 0;

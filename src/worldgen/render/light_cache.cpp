@@ -22,7 +22,8 @@ float transmittance(const RenderScene& scene, const std::vector<float>& sigma_t,
 
 LightCache::LightCache(const RenderScene& scene, const std::vector<float>& sigma_t, int cell, RenderStats& stats)
     : m_lights(scene.lights.size() + 1) {
-  constexpr uint64_t kMaxCells = uint64_t(6) << 20;  // per volume
+  constexpr uint64_t kMaxCells = uint64_t(16) << 20;  // per volume
+  constexpr uint64_t kTargetCells = 100000;
   std::atomic<uint64_t> rays{0};
   for (const auto& vol : scene.volumes) {
     Grid g;
@@ -31,10 +32,16 @@ LightCache::LightCache(const RenderScene& scene, const std::vector<float>& sigma
       continue;
     }
     const auto& l = vol->lattice();
-    // cell edge in voxels: as asked, or the smallest that keeps the grid under kMaxCells
+    // cell edge in voxels: as asked, or about kTargetCells cells over the media (the
+    // transmittance toward a light varies smoothly: a few voxels per cell follow it), and
+    // never a grid above kMaxCells
     int r = std::max(cell, 1);
-    if (cell <= 0)
+    if (cell <= 0) {
+      uint64_t media = 0;
+      vol->for_each_medium_voxel([&](const Vec3i&) { ++media; });
+      r = std::max(1, int(std::lround(std::cbrt(double(media) / double(kTargetCells)))));
       while (uint64_t((l.dims.x + r - 1) / r + 1) * uint64_t((l.dims.y + r - 1) / r + 1) * uint64_t((l.dims.z + r - 1) / r + 1) > kMaxCells) ++r;
+    }
     g.cell = float(l.voxel * r);
     g.inv_cell = 1.0f / g.cell;
     g.origin = Vec3f(l.origin) + Vec3f(0.5f * g.cell);

@@ -112,6 +112,7 @@ model::CloudLayerParams parse_cloud_layer(TomlReader& r, MaterialTable& mt, cons
   p.n_upper = r.number("n_upper", p.n_upper, 0.0, 16.0);
   p.coverage = r.number("coverage", p.coverage, -2.0, 2.0);
   p.density = r.number("density", p.density, 0.0, 1e3);
+  p.edge_falloff = r.number("edge_falloff", p.edge_falloff, 0.0, 1e6, "m");
   TomlReader f = r.table("fbm");
   parse_fractal(f, p.fbm);
   f.finish();

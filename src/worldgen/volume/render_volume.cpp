@@ -244,9 +244,14 @@ float RenderVolume::optical_depth(const Vec3f& o, const Vec3f& d, float tmin, fl
     const int32_t code = a.c.getValue(ijk);
     const int32_t type = type_of(code);
     const float dens = a.d.getValue(ijk);
+    // a solid blocks where its smooth field passes 0.5 (the surface camera rays see), so
+    // a shadow ray leaving a surface point does not shadow itself on the voxel it starts in
     if (surface_kind(type) == SurfaceKind::Solid && dens >= 0.5f) {
-      blocked = true;
-      return false;
+      const float tm = 0.5f * (t0 + t1);
+      if (Impl::field(a, SurfaceKind::Solid, Vec3n(eye[0] + dir[0] * tm, eye[1] + dir[1] * tm, eye[2] + dir[2] * tm)) >= 0.5f) {
+        blocked = true;
+        return false;
+      }
     }
     if (is_medium(type)) tau += dens * sigma_t[material_of(code)] * (t1 - t0);
     return true;
