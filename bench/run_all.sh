@@ -13,3 +13,4 @@ echo "== bake (items_per_second = lattice voxels/s)"
 ./build/bench/wg_bench_bake --benchmark_min_time=0.5 2>/dev/null | grep BM_
 echo "== default scene: worldgen build (wall seconds, peak resident memory)"
 bash bench/default_scene.sh
+echo "== default scene render"; bash bench/render_default.sh

@@ -1,0 +1,165 @@
+"""`worldgen render` end to end: images and AOVs written, the report and the last line,
+determinism with 1 and 2 threads, meshes as objects, and bad input exiting 2 with nothing
+written."""
+import json
+import struct
+import textwrap
+import zlib
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, run
+
+
+def read_png(path):
+    """8-bit RGB PNG → numpy array (height, width, 3); only what OpenImageIO writes."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, w, h = 8, b"", 0, 0
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            w, h, depth, color = struct.unpack(">IIBB", body[:10])
+            assert depth == 8 and color == 2
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + n
+    raw = np.frombuffer(zlib.decompress(idat), dtype=np.uint8).reshape(h, 1 + 3 * w)
+    out = np.zeros((h, 3 * w), dtype=np.int32)
+    prev = np.zeros(3 * w, dtype=np.int32)
+    for y in range(h):
+        f, line = raw[y, 0], raw[y, 1:].astype(np.int32)
+        cur = np.zeros(3 * w, dtype=np.int32)
+        for x in range(3 * w):
+            a = cur[x - 3] if x >= 3 else 0
+            b = prev[x]
+            c = prev[x - 3] if x >= 3 else 0
+            if f == 0: v = line[x]
+            elif f == 1: v = line[x] + a
+            elif f == 2: v = line[x] + b
+            elif f == 3: v = line[x] + (a + b) // 2
+            else:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                v = line[x] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)
+            cur[x] = v & 255
+        out[y] = cur
+        prev = cur
+    return out.reshape(h, w, 3)
+
+
+@pytest.fixture(scope="module")
+def default_render(tmp_path_factory):
+    out = tmp_path_factory.mktemp("render")
+    image = out / "valley.png"
+    proc = run("render", ROOT / "scenes" / "default.toml", "-o", image, "--width", "96", "--height", "54", "--spp", "1",
+               "--report", out / "report.json", "--aov", "depth,transmittance", check=True)
+    return out, image, proc
+
+
+def test_default_render_writes_image_aovs_and_report(default_render):
+    out, image, proc = default_render
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "valley.png", "valley_depth.exr", "valley_transmittance.exr"]
+    last = proc.stdout.strip().splitlines()[-1]
+    assert "valley.png" in last and " s" in last and "rays traced" in last
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["width"] == 96 and rep["height"] == 54 and rep["spp"] == 1 and rep["integrator"] == "raycast"
+    assert rep["camera_rays"] == 96 * 54 and rep["rays"] > rep["camera_rays"]
+    assert rep["seconds"] > 0 and rep["shadow_rays"] > 0
+
+
+def test_default_render_looks_like_a_valley_under_a_sky(default_render):
+    _, image, _ = default_render
+    px = read_png(image).astype(float)
+    sky, ground = px[:8].reshape(-1, 3), px[-20:].reshape(-1, 3)
+    assert (sky[:, 2] > sky[:, 0]).mean() > 0.95, "the top rows are blue sky"
+    assert sky.mean() > 120
+    assert (ground[:, 1] > ground[:, 2]).mean() > 0.3, "green ground in the foreground"
+    assert px.std() > 20
+
+
+def test_same_image_with_one_and_two_threads(tmp_path):
+    scene = ROOT / "scenes" / "cumulus_study.toml"
+    for t in (1, 2):
+        run("render", scene, "-o", tmp_path / f"t{t}.png", "--width", "64", "--height", "36", "--spp", "2", "--threads", t, check=True)
+    assert (tmp_path / "t1.png").read_bytes() == (tmp_path / "t2.png").read_bytes()
+
+
+SCENE = """
+[camera]
+position = [0.0, 2.0, -6.0]
+look_at  = [0.0, 0.5, 0.0]
+width = 32
+height = 24
+[[light]]
+kind = "sun"
+direction = [0.3, 1.0, -0.2]
+irradiance = [3.0, 3.0, 3.0]
+[[material]]
+name = "grey"
+color = [0.5, 0.5, 0.5]
+[[object]]
+shape = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 1.0, 0.0]
+material = "grey"
+"""
+
+TETRA_PLY = """ply
+format ascii 1.0
+element vertex 4
+property float x
+property float y
+property float z
+element face 4
+property list uchar int vertex_indices
+end_header
+0 0 0
+1 0 0
+0 1 0
+0 0 1
+3 0 2 1
+3 0 1 3
+3 0 3 2
+3 1 2 3
+"""
+
+
+def test_mesh_objects_render(tmp_path):
+    (tmp_path / "tetra.ply").write_text(TETRA_PLY)
+    (tmp_path / "s.toml").write_text(SCENE + '[[object]]\nshape = "mesh"\nfile = "tetra.ply"\nmaterial = "grey"\n')
+    proc = run("render", tmp_path / "s.toml", "-o", tmp_path / "s.exr")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "s.exr").read_bytes()[:4] == b"\x76\x2f\x31\x01"
+
+
+BAD = [
+    ("missing material", SCENE + '[[object]]\nshape = "sphere"\ncenter = [0, 1, 0]\nradius = 1.0\nmaterial = "gold"\n', [], "object[1].material"),
+    ("zero fov", SCENE.replace("width = 32", "fov = 0.0\nwidth = 32"), [], "camera.fov"),
+    ("unreadable mesh", SCENE + '[[object]]\nshape = "mesh"\nfile = "junk.ply"\nmaterial = "grey"\n', [], "object[1].file"),
+    ("negative spp", SCENE, ["--spp", "-1"], "--spp"),
+    ("zero width", SCENE, ["--width", "0"], "--width"),
+    ("unknown aov", SCENE, ["--aov", "normals"], "--aov"),
+    ("unknown integrator", SCENE, ["--integrator", "pathtracer"], "--integrator"),
+    ("negative max_depth", SCENE + "[render]\nmax_depth = -2\n", [], "render.max_depth"),
+]
+
+
+@pytest.mark.parametrize("what,text,args,key", BAD, ids=[b[0] for b in BAD])
+def test_bad_render_input_exits_2_and_writes_nothing(tmp_path, what, text, args, key):
+    (tmp_path / "junk.ply").write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n")
+    (tmp_path / "s.toml").write_text(textwrap.dedent(text))
+    image = tmp_path / "out.png"
+    proc = run("render", tmp_path / "s.toml", "-o", image, *args)
+    assert proc.returncode == 2, f"{what}: exit {proc.returncode}\n{proc.stderr}"
+    assert key in proc.stderr, f"{what}: {proc.stderr}"
+    assert not image.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.ply", "s.toml"], "nothing partial"
+
+
+def test_bad_image_extension(tmp_path):
+    (tmp_path / "s.toml").write_text(SCENE)
+    proc = run("render", tmp_path / "s.toml", "-o", tmp_path / "out.jpg")
+    assert proc.returncode == 2 and "out.jpg" in proc.stderr
