@@ -2,6 +2,7 @@
 insertion priority in the default scene, meshes in a mesh reader, determinism."""
 import json
 import struct
+import tomllib
 
 import numpy as np
 import pyopenvdb as vdb
@@ -11,6 +12,8 @@ import trimesh
 from conftest import ROOT, run
 
 VOLUMES = ("valley", "deck", "cumulus")
+DEFAULT = tomllib.loads((ROOT / "scenes" / "default.toml").read_text())
+VOL = {v["name"]: v for v in DEFAULT["volume"]}
 
 
 def dense(grid):
@@ -46,13 +49,14 @@ def test_grids_transforms_and_metadata_read_back(default_build):
     for grid in ("'density' float", "'type' int32", "'material' int32"):
         assert f"grid {grid}" in listed
     deck = vdb.read(str(out / "deck.vdb"), "density")
+    d = VOL["deck"]
+    v = d["voxel_size"]
     assert deck.gridClass == vdb.GridClass.FOG_VOLUME
-    assert deck.transform.voxelSize() == (40.0, 40.0, 40.0)
-    # voxel (0, 0, 0)'s centre is half a voxel inside the box's min corner [-15000, 400, -16000]
-    assert deck.transform.indexToWorld((0, 0, 0)) == (-14980.0, 420.0, -15980.0)
+    assert deck.transform.voxelSize() == (v, v, v)
+    # voxel (0, 0, 0)'s centre is half a voxel inside the box's min corner
+    assert deck.transform.indexToWorld((0, 0, 0)) == tuple(m + v / 2 for m in d["min"])
     lo, hi = deck.evalActiveVoxelBoundingBox()
-    y0, y1 = 420.0, 1060.0  # the layer's faces
-    assert deck.transform.indexToWorld(lo)[1] >= y0 - 20 and deck.transform.indexToWorld(hi)[1] <= y1 + 20
+    assert deck.transform.indexToWorld(lo)[1] >= d["y0"] - v / 2 and deck.transform.indexToWorld(hi)[1] <= d["y1"] + v / 2
     valley = vdb.read(str(out / "valley.vdb"), "density")
     # fit = "dem": 403 × 344 texels of 74 m × 93 m
     (vlo, vhi) = valley.evalActiveVoxelBoundingBox()
@@ -76,8 +80,9 @@ def test_ridges_pierce_the_deck_and_no_cloud_sits_inside_the_ground(default_buil
     d, dlo = dense(deck)
     # world centres of every deck voxel → the valley voxel containing them
     ii, jj, kk = np.meshgrid(*(np.arange(n) for n in d.shape), indexing="ij")
-    world = np.stack([ii + dlo[0], jj + dlo[1], kk + dlo[2]], axis=-1) * 40.0 + np.array([-14980.0, 420.0, -15980.0])
-    vidx = np.floor((world - np.array([-15000.0, 0.0, -16000.0])) / 30.0).astype(int) - vlo
+    dv, vv = VOL["deck"]["voxel_size"], VOL["valley"]["voxel_size"]
+    world = np.stack([ii + dlo[0], jj + dlo[1], kk + dlo[2]], axis=-1) * dv + np.array(VOL["deck"]["min"]) + dv / 2
+    vidx = np.floor((world - np.array(VOL["valley"]["min"])) / vv).astype(int) - vlo
     inside = np.all((vidx >= 0) & (vidx < np.array(v.shape)), axis=-1)
     ground = np.zeros(d.shape, dtype=bool)
     sel = vidx[inside]
@@ -93,8 +98,10 @@ def test_terrain_mesh_loads_in_a_mesh_reader(default_build):
     assert len(mesh.vertices) > 100_000 and len(mesh.faces) > 200_000
     lo, hi = mesh.bounds
     assert lo[0] == pytest.approx(-15000, abs=1) and hi[0] == pytest.approx(-15000 + 403 * 74.4, rel=0.01)
-    assert 0 <= lo[1] and hi[1] < 1000 and hi[1] - lo[1] > 700  # 840 m of relief
-    assert mesh.face_normals[:, 1].mean() > 0.9  # faces point up
+    relief = 840.0 * VOL["valley"]["height_scale"]  # 236 … 1076 m in the DEM
+    assert lo[1] >= 0 and hi[1] - lo[1] == pytest.approx(relief, rel=0.05)
+    assert (mesh.face_normals[:, 1] > 0).all(), "every face points up (counter-clockwise seen from above)"
+    assert mesh.face_normals[:, 1].mean() > 0.8
 
 
 def test_same_result_with_one_and_two_threads(tmp_path):
