@@ -8,3 +8,6 @@ include(GoogleTest)
 gtest_discover_tests(worldgen_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # End-to-end tests of the command line (pytest), run by scripts/test.sh after ctest.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layering COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py)
+set_tests_properties(layering PROPERTIES LABELS unit)

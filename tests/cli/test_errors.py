@@ -75,7 +75,7 @@ def test_bad_command_lines_exit_2(tmp_path):
 
 
 def test_every_verb_has_help():
-    for verb in ("build", "info"):
+    for verb in ("build", "render", "info"):
         proc = run(verb, "--help")
         assert proc.returncode == 0 and "Usage" in proc.stdout
 
