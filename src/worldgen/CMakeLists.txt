@@ -39,3 +39,6 @@ wg_library(scene
   SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render.cpp
   PUBLIC wg_render wg_volume wg_model wg_core tomlplusplus::tomlplusplus
   PRIVATE wg_io)
+# NanoVDB's HDDA calls fminf per step; without finite-math gcc emits a libm call (a third of
+# the render time). The march code never relies on NaN or infinity.
+set_source_files_properties(volume/render_volume.cpp PROPERTIES COMPILE_OPTIONS "-ffinite-math-only")
