@@ -3,6 +3,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 wg=./build/apps/cli/worldgen
-$wg render scenes/default.toml -o docs/images/default.png --report docs/images/default-report.json
+$wg render scenes/default.toml -o docs/images/default.png
 $wg render scenes/procedural.toml -o docs/images/procedural.png --width 480 --height 270
 $wg render scenes/cumulus_study.toml -o docs/images/cumulus_study.png --width 480 --height 270

@@ -60,7 +60,7 @@ def test_grids_transforms_and_metadata_read_back(default_build):
     valley = vdb.read(str(out / "valley.vdb"), "density")
     # fit = "dem": 403 × 344 texels of 74 m × 93 m
     (vlo, vhi) = valley.evalActiveVoxelBoundingBox()
-    extent_x = (vhi[0] - vlo[0] + 1) * 30.0
+    extent_x = (vhi[0] - vlo[0] + 1) * VOL["valley"]["voxel_size"]
     assert 29_500 < extent_x < 30_500
 
 

@@ -23,7 +23,7 @@ float transmittance(const RenderScene& scene, const std::vector<float>& sigma_t,
 LightCache::LightCache(const RenderScene& scene, const std::vector<float>& sigma_t, int cell, RenderStats& stats)
     : m_lights(scene.lights.size() + 1) {
   constexpr uint64_t kMaxCells = uint64_t(16) << 20;  // per volume
-  constexpr uint64_t kTargetCells = 100000;
+  constexpr uint64_t kTargetCells = 400000;
   std::atomic<uint64_t> rays{0};
   for (const auto& vol : scene.volumes) {
     Grid g;
