@@ -163,3 +163,17 @@ def test_bad_image_extension(tmp_path):
     (tmp_path / "s.toml").write_text(SCENE)
     proc = run("render", tmp_path / "s.toml", "-o", tmp_path / "out.jpg")
     assert proc.returncode == 2 and "out.jpg" in proc.stderr
+
+
+def test_terrain_mesh_object_renders_the_terrain_as_geometry(tmp_path):
+    scene = (ROOT / "scenes" / "procedural.toml").read_text()
+    scene += '\n[[object]]\nshape = "terrain_mesh"\nterrain = "ridges"\nmaterial = "ground"\n'
+    (tmp_path / "s.toml").write_text(scene)
+    proc = run("render", tmp_path / "s.toml", "-o", tmp_path / "s.png", "--width", "48", "--height", "27", "--spp", "1",
+               "--report", tmp_path / "r.json", check=True)
+    rep = json.loads((tmp_path / "r.json").read_text())
+    assert rep["geometry_seconds"] > 0
+    assert read_png(tmp_path / "s.png").std() > 5
+    (tmp_path / "bad.toml").write_text(scene.replace('terrain = "ridges"', 'terrain = "sky"'))
+    proc = run("render", tmp_path / "bad.toml", "-o", tmp_path / "b.png")
+    assert proc.returncode == 2 and "object[0].terrain" in proc.stderr

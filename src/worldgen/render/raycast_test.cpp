@@ -235,3 +235,40 @@ TEST(Raycast, SameSeedSameImageWithOneAndTwoThreads) {
 
 }  // namespace
 }  // namespace wg::render
+
+namespace wg::render {
+namespace {
+
+TEST(Raycast, PointLightOnADiffusePlaneFollowsInverseSquare) {
+  RenderScene s = empty_scene(41, 41, {0, 10, -0.001f}, {0, 0, 0}, 60.0f, {0, 0, 0});
+  s.materials = {Material{.color = {0.6f, 0.6f, 0.6f}}};
+  const Vec3f lp(1.0f, 3.0f, 2.0f);
+  s.lights = {Light{.kind = Light::Kind::Point, .position = lp, .power = {50, 50, 50}}};
+  s.geometry->add_plane({0, 0, 0}, {0, 1, 0}, 0);
+  s.geometry->commit();
+  RenderStats st;
+  const Film f = render_raycast(s, {.spp = 1}, st);
+  for (auto [x, y] : {std::pair{20, 20}, std::pair{5, 30}, std::pair{33, 8}}) {
+    const Vec3f d = s.camera.direction(float(x) + 0.5f, float(y) + 0.5f);
+    const Vec3f p = s.camera.position + d * (-s.camera.position.y / d.y);
+    const Vec3f l = lp - p;
+    const float r2 = dot(l, l), cos_t = l.y / std::sqrt(r2);
+    EXPECT_NEAR(at(f.rgb, f, x, y, 0, 3), 0.6f / float(kPi) * 50.0f / r2 * cos_t, 2e-4f) << x << "," << y;
+  }
+}
+
+TEST(Raycast, TransmissionThroughAGlassSphereOfIndexOneSeesTheSky) {
+  // ior 1: the two transmission events leave the ray straight; depth 3 reaches the sky
+  for (int max_depth : {2, 3}) {
+    RenderScene s = empty_scene(21, 21, {0, 0, -5}, {0, 0, 0}, 20.0f, {0.3f, 0.6f, 0.9f});
+    s.materials = {Material{.kd = 0.0f, .kt = 1.0f, .ior = 1.0f}};
+    s.geometry->add_sphere({0, 0, 0}, 1.0f, 0);
+    s.geometry->commit();
+    RenderStats st;
+    const Film f = render_raycast(s, {.spp = 1, .max_depth = max_depth}, st);
+    EXPECT_NEAR(at(f.rgb, f, 10, 10, 2, 3), max_depth == 3 ? 0.9f : 0.0f, 1e-5f) << "max_depth " << max_depth;
+  }
+}
+
+}  // namespace
+}  // namespace wg::render
