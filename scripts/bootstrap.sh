@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package World Generator's build, tests and benchmarks need, and a
 # Python virtual environment (.venv, seeing the system's pyopenvdb and GDAL bindings) for the
-# end-to-end tests. Idempotent: re-running installs nothing new. Run as root.
+# end-to-end tests. `--with-blender` adds Blender, the real client the slow tests import our
+# files into. Idempotent: re-running installs nothing new. Run as root.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -12,6 +13,7 @@ packages=(
   libgtest-dev libbenchmark-dev libnoise-dev
   python3 python3-venv python3-pytest python3-numpy python3-openvdb python3-gdal
 )
+[ "${1:-}" = "--with-blender" ] && packages+=(blender)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

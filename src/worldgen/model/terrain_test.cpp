@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -128,6 +129,9 @@ TEST(Terrain, DetailKeepsTheMapAtItsResolutionAndAddsHighFrequencies) {
       }
     }
   }
+  std::printf("anti-aliasing: box-filtered detail RMS %.3f m (amplitude %.1f m), %.1f %% of the detail's power above "
+              "the map's Nyquist frequency, %.0f× the bilinear map's power there\n",
+              box_rms, kAmp, 100.0 * high_detail / total_detail, high_detail / std::max(high_map, 1e-30));
   EXPECT_GT(high_detail, 0.3 * total_detail) << "detail energy above the map's Nyquist frequency";
   EXPECT_GT(high_detail, 20.0 * high_map) << "the bilinear map alone has little energy there";
 }
