@@ -20,7 +20,7 @@ scene.render.image_settings.file_format = "PNG"
 
 world = bpy.data.worlds.new("sky")
 world.use_nodes = True
-world.node_tree.nodes["Background"].inputs[0].default_value = (0.05, 0.05, 0.08, 1.0)
+world.node_tree.nodes["Background"].inputs[0].default_value = (0.0, 0.0, 0.0, 1.0)
 scene.world = world
 
 bpy.ops.object.volume_import(filepath=vdb)
@@ -52,7 +52,7 @@ cam.location = (centre[0], centre[1] - 2.2 * size, centre[2])
 cam.rotation_euler = (1.5708, 0.0, 0.0)  # look along +y
 scene.camera = cam
 sun_data = bpy.data.lights.new("sun", type="SUN")
-sun_data.energy = 4.0
+sun_data.energy = 10.0
 sun = bpy.data.objects.new("sun", sun_data)
 sun.rotation_euler = (0.6, 0.2, 0.3)
 scene.collection.objects.link(sun)

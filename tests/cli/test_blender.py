@@ -30,8 +30,10 @@ def test_blender_imports_our_volume_and_mesh(tmp_path):
     # procedural.toml: a 10 km square meshed every 50 m
     assert f["ply_vertices"] == 201 * 201 and f["ply_faces"] == 2 * 200 * 200
     # the volume lands where our transform puts it: the puff's box is [-1000, 600, -1000] … [1000, 1800, 1000]
+    # (Blender's bounds are padded to whole voxels; allow one 8-voxel leaf of 8 m voxels)
     lo, hi = f["volume_bounds"]
-    assert -1000 <= lo[0] < hi[0] <= 1000 and 600 <= lo[1] < hi[1] <= 1800
+    assert -1064 <= lo[0] < hi[0] <= 1064 and 536 <= lo[1] < hi[1] <= 1864 and -1064 <= lo[2] < hi[2] <= 1064
+    assert lo[1] > 650, "the flat base at 700 m: nothing below it"
     # Cycles saw the cloud: the middle of the frame is far from the dark background
     px = read_png(png).astype(float)
     h, w, _ = px.shape

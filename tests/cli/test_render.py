@@ -13,29 +13,31 @@ from conftest import ROOT, run
 
 
 def read_png(path):
-    """8-bit RGB PNG → numpy array (height, width, 3); only what OpenImageIO writes."""
+    """8-bit RGB or RGBA PNG → numpy array (height, width, 3), alpha dropped."""
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    pos, idat, w, h = 8, b"", 0, 0
+    pos, idat, w, h, ch = 8, b"", 0, 0, 3
     while pos < len(data):
         n, kind = struct.unpack(">I4s", data[pos:pos + 8])
         body = data[pos + 8:pos + 8 + n]
         if kind == b"IHDR":
             w, h, depth, color = struct.unpack(">IIBB", body[:10])
-            assert depth == 8 and color == 2
+            assert depth == 8 and color in (2, 6)
+            ch = 3 if color == 2 else 4
         elif kind == b"IDAT":
             idat += body
         pos += 12 + n
-    raw = np.frombuffer(zlib.decompress(idat), dtype=np.uint8).reshape(h, 1 + 3 * w)
-    out = np.zeros((h, 3 * w), dtype=np.int32)
-    prev = np.zeros(3 * w, dtype=np.int32)
+    n = ch * w
+    raw = np.frombuffer(zlib.decompress(idat), dtype=np.uint8).reshape(h, 1 + n)
+    out = np.zeros((h, n), dtype=np.int32)
+    prev = np.zeros(n, dtype=np.int32)
     for y in range(h):
         f, line = raw[y, 0], raw[y, 1:].astype(np.int32)
-        cur = np.zeros(3 * w, dtype=np.int32)
-        for x in range(3 * w):
-            a = cur[x - 3] if x >= 3 else 0
+        cur = np.zeros(n, dtype=np.int32)
+        for x in range(n):
+            a = cur[x - ch] if x >= ch else 0
             b = prev[x]
-            c = prev[x - 3] if x >= 3 else 0
+            c = prev[x - ch] if x >= ch else 0
             if f == 0: v = line[x]
             elif f == 1: v = line[x] + a
             elif f == 2: v = line[x] + b
@@ -47,7 +49,7 @@ def read_png(path):
             cur[x] = v & 255
         out[y] = cur
         prev = cur
-    return out.reshape(h, w, 3)
+    return out.reshape(h, w, ch)[:, :, :3]
 
 
 @pytest.fixture(scope="module")
