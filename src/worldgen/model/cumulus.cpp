@@ -115,12 +115,68 @@ void Cumulus::sample_block(const Block& block, VoxelSample* out) const {
     const double reach = blob.radius + m_displacement;
     if (dot(d, d) < reach * reach) near.push_back(blob);
   }
-  for (int i = 0; i < kBlockDim; ++i)
-    for (int j = 0; j < kBlockDim; ++j)
-      for (int k = 0; k < kBlockDim; ++k) {
-        const float d = evaluate(block.first + Vec3d(i, j, k) * block.voxel, near);
-        out[block_index(i, j, k)] = d > 0.0f ? VoxelSample{d, int32_t(ElementType::Cloud), m_params.material} : VoxelSample{};
+  std::fill(out, out + kBlockVoxels, VoxelSample{});
+  if (near.empty()) return;
+  const auto& p = m_params;
+  // batched noise over the block: the perturbation's three noises and three turbulences,
+  // and δ2's turbulence, each one SIMD call per octave over the 512 positions
+  constexpr int N = kBlockVoxels;
+  float qx[N], qy[N], qz[N], sx[N], sy[N], sz[N], nv[N];
+  float disp[3][N], turb[N];
+  const auto f = float(p.noise_frequency);
+  for (int n = 0; n < N; ++n) {
+    const Vec3f q = Vec3f(block.first + Vec3d((n >> 6) & 7, (n >> 3) & 7, n & 7) * block.voxel) * f;
+    qx[n] = q.x;
+    qy[n] = q.y;
+    qz[n] = q.z;
+  }
+  const auto turbulence_into = [&](const Vec3f& offset, float* acc) {
+    std::fill(acc, acc + N, 0.0f);
+    float scale = 1.0f;
+    for (int o = 0; o < p.turbulence_octaves; ++o, scale *= 2.0f) {
+      for (int n = 0; n < N; ++n) {
+        sx[n] = (qx[n] + offset.x) * scale;
+        sy[n] = (qy[n] + offset.y) * scale;
+        sz[n] = (qz[n] + offset.z) * scale;
       }
+      m_perlin.noise3(sx, sy, sz, nv, N);
+      for (int n = 0; n < N; ++n) acc[n] += std::fabs(nv[n]) / scale;
+    }
+  };
+  for (auto& c : disp) std::fill(c, c + N, 0.0f);
+  for (int c = 0; c < 3; ++c) {
+    const Vec3f off = noise::kDecorrelate[c];
+    if (p.noise_amplitude > 0) {
+      for (int n = 0; n < N; ++n) {
+        sx[n] = qx[n] + off.x;
+        sy[n] = qy[n] + off.y;
+        sz[n] = qz[n] + off.z;
+      }
+      m_perlin.noise3(sx, sy, sz, nv, N);
+      for (int n = 0; n < N; ++n) disp[c][n] += float(p.noise_amplitude) * nv[n];
+    }
+    if (p.turbulence_amplitude > 0) {
+      turbulence_into(off, turb);
+      for (int n = 0; n < N; ++n) disp[c][n] += float(p.turbulence_amplitude) * turb[n];
+    }
+  }
+  if (p.B < 1.0) turbulence_into({0.0f, 0.0f, 0.0f}, turb);
+  for (int n = 0; n < N; ++n) {
+    const Vec3d v = block.first + Vec3d((n >> 6) & 7, (n >> 3) & 7, n & 7) * block.voxel;
+    if (v.y < m_base) continue;  // the flat base
+    const Vec3d P = v + Vec3d(disp[0][n], disp[1][n], disp[2][n]);
+    double d1 = 0.0;
+    for (const Blob& blob : near) {
+      const Vec3d d = P - blob.center;
+      const double r2 = dot(d, d);
+      if (r2 < blob.radius * blob.radius) d1 += blob_field(std::sqrt(r2), blob.radius);
+    }
+    if (d1 <= 0.0) continue;
+    const double d2 = p.B < 1.0 ? double(turb[n]) : 0.0;
+    const double blend = std::clamp(p.B * d1 + (1.0 - p.B) * d2, 0.0, 1.0);
+    const auto d = float(std::pow(blend * p.max_density, p.k));
+    if (d > 0.0f) out[n] = {d, int32_t(ElementType::Cloud), p.material};
+  }
 }
 
 }  // namespace wg::model

@@ -83,3 +83,30 @@ TEST(Cumulus, FlatBase) {
 
 }  // namespace
 }  // namespace wg::model
+
+namespace wg::model {
+namespace {
+
+// The block path batches its noise (SIMD); it must agree with the scalar density(p).
+TEST(Cumulus, BatchedBlockEqualsScalarDensity) {
+  CumulusParams p = random_cloud(3);
+  p.B = 0.7;
+  const Cumulus c(p);
+  int nonzero = 0;
+  for (const Vec3d& first : {Vec3d(1200, 1180, 1300), Vec3d(1500, 1300, 1500), Vec3d(900, 1250, 1600)}) {
+    const Block b{first, 6.0};
+    VoxelSample out[kBlockVoxels];
+    c.sample_block(b, out);
+    for (int i = 0; i < kBlockDim; ++i)
+      for (int j = 0; j < kBlockDim; ++j)
+        for (int k = 0; k < kBlockDim; ++k) {
+          const float ref = c.density(first + Vec3d(i, j, k) * 6.0);
+          ASSERT_NEAR(out[block_index(i, j, k)].density, ref, 1e-4f * std::max(1.0f, ref));
+          nonzero += ref > 0.0f;
+        }
+  }
+  EXPECT_GT(nonzero, 200);
+}
+
+}  // namespace
+}  // namespace wg::model
