@@ -36,6 +36,7 @@ CASES = [
     ("object without material", GOOD_VOLUME + "[[object]]\nshape = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1.0\n", "object[0].material"),
     ("unreadable mesh", GOOD_VOLUME + "[[object]]\nshape = \"mesh\"\nfile = \"gone.ply\"\nmaterial = \"cloud\"\n", "object[0].file"),
     ("memory budget", "[world]\nmemory_budget_mib = 1\n" + GOOD_VOLUME.replace("max = [10, 10, 10]", "max = [400, 400, 400]").replace('"constant"', '"cloud_layer"'), "world.memory_budget_mib"),
+    ("voxels too many to classify", GOOD_VOLUME.replace("voxel_size = 1.0", "voxel_size = 0.001"), "volume[0].voxel_size"),
     ("bad height map file", GOOD_VOLUME.replace('"constant"', '"terrain"') + 'heightmap = "broken.png"\n', "volume[0].heightmap"),
 ]
 

@@ -145,6 +145,7 @@ BAD = [
     ("zero width", SCENE, ["--width", "0"], "--width"),
     ("unknown aov", SCENE, ["--aov", "normals"], "--aov"),
     ("unknown integrator", SCENE, ["--integrator", "pathtracer"], "--integrator"),
+    ("film above the budget", "[world]\nmemory_budget_mib = 16\n" + SCENE, ["--width", "4000", "--height", "4000"], "camera.width"),
     ("negative max_depth", SCENE + "[render]\nmax_depth = -2\n", [], "render.max_depth"),
 ]
 

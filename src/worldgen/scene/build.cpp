@@ -107,11 +107,15 @@ std::vector<VolumeInstance> instantiate(const Scene& scene) {
     inst.desc = v;
     inst.lattice = volume::Lattice::fit(v->box, v->voxel_size);
     std::visit(FieldMaker{scene.file.string(), *v, inst}, v->params);
-    // refuse absurd lattices before even classifying their blocks
+    // classifying the blocks costs 13 bytes per 8³ block: refuse lattices whose classification
+    // alone would break the budget, before allocating it
     const double blocks = double(inst.lattice.voxel_count()) / double(model::kBlockVoxels);
-    if (blocks > 2e9)
-      throw BudgetError(fmt::format("{}: {}.voxel_size: {} m gives {} × {} × {} voxels, too many to classify; use a larger voxel",
-                                    scene.file.string(), v->key, v->voxel_size, inst.lattice.dims.x, inst.lattice.dims.y, inst.lattice.dims.z));
+    const double classify_bytes = 13.0 * blocks;
+    if (classify_bytes > double(scene.world.memory_budget_mib * kMiB) / 4 || blocks > 1e9)
+      throw BudgetError(fmt::format("{}: {}.voxel_size: {} m gives {} × {} × {} voxels; even classifying them needs {:.0f} MiB "
+                                    "(a quarter of world.memory_budget_mib = {} MiB at most); use a larger voxel",
+                                    scene.file.string(), v->key, v->voxel_size, inst.lattice.dims.x, inst.lattice.dims.y,
+                                    inst.lattice.dims.z, classify_bytes / kMiB, scene.world.memory_budget_mib));
     inst.estimate = volume::estimate_memory(*inst.field, inst.lattice);
     total += inst.estimate.bytes;
     out.push_back(std::move(inst));

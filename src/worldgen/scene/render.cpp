@@ -116,6 +116,13 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
   if (scene.lights.empty() && scene.sky.zenith == Vec3d(0.0) && scene.sky.horizon == Vec3d(0.0) && opt.log)
     opt.log("warning: the scene has no light and a black sky: the image will be black");
 
+  // the film (RGB + AOVs, float) against the memory budget
+  const double w = opt.width.value_or(scene.camera.width), h = opt.height.value_or(scene.camera.height);
+  const double film_mib = w * h * (3.0 + double(opt.aovs.size())) * 4.0 / (1024.0 * 1024.0);
+  if (film_mib > double(scene.world.memory_budget_mib) / 2)
+    throw BudgetError(fmt::format("{}: camera.width × camera.height: a {} × {} film needs {:.0f} MiB, above half of "
+                                  "world.memory_budget_mib ({} MiB)", file, w, h, film_mib, scene.world.memory_budget_mib));
+
   RenderReport rep;
   rep.scene = file;
   rep.image = opt.image.string();
