@@ -32,12 +32,11 @@ void plane_bounds(const RTCBoundsFunctionArguments* args) {
 }
 
 bool plane_t(const Plane& p, float ox, float oy, float oz, float dx, float dy, float dz, float tnear, float tfar, float& t) {
-  const double denom = double(p.normal.x) * dx + double(p.normal.y) * dy + double(p.normal.z) * dz;
+  const Vec3d n(p.normal), q(p.point), o(ox, oy, oz), d(dx, dy, dz);
+  const double denom = dot(n, d);
   if (std::fabs(denom) < 1e-12) return false;
-  const double num = double(p.normal.x) * (double(p.point.x) - ox) + double(p.normal.y) * (double(p.point.y) - oy) +
-                     double(p.normal.z) * (double(p.point.z) - oz);
-  const double tt = num / denom;
-  if (!(tt > tnear && tt < tfar)) return false;
+  const double tt = dot(n, q - o) / denom;
+  if (!(tt > double(tnear) && tt < double(tfar))) return false;
   t = float(tt);
   return true;
 }

@@ -30,7 +30,7 @@ double mean_at_height(const CloudLayer& c, double y) {
   double s = 0;
   int n = 0;
   for (double x = 5; x < 4000; x += 23.0)
-    for (double z = 5; z < 4000; z += 23.0, ++n) s += c.density({x, y, z});
+    for (double z = 5; z < 4000; z += 23.0, ++n) s += double(c.density({x, y, z}));
   return s / n;
 }
 

@@ -21,7 +21,7 @@ TEST(Fractal, TurbulenceEqualsDefiningSum) {
     double expected = 0;
     for (int i = 0; i < 5; ++i) {
       const float s = float(1 << i);
-      expected += std::fabs(double(n.noise3(p.x * s, p.y * s, p.z * s))) / s;
+      expected += std::fabs(double(n.noise3(p.x * s, p.y * s, p.z * s))) / double(s);
     }
     EXPECT_NEAR(turbulence(n, p, 5), expected, 1e-6);
   }
@@ -96,7 +96,7 @@ TEST(Fractal, HybridMultifractalIsSpecLoopWithSteepness) {
     }
   // g = 0 is Musgrave's hybrid multifractal; g > 0 raises it (steep ground gets more detail)
   double lifted = 0;
-  for (const Vec3f& p : kPoints) lifted += f.eval2(p.x, p.z, 0.5f) - f.eval2(p.x, p.z, 0.0f);
+  for (const Vec3f& p : kPoints) lifted += double(f.eval2(p.x, p.z, 0.5f) - f.eval2(p.x, p.z, 0.0f));
   EXPECT_GT(lifted, 0.0);
 }
 
@@ -154,11 +154,11 @@ TEST(Fractal, VectorNoiseComponentsDecorrelated) {
   constexpr int N = 100000;
   for (int i = 0; i < N; ++i) {
     const Vec3f v = vector_noise(n, {0.173f * i, 0.0917f * i + 1.0f, 0.0511f * i});
-    sxy += double(v.x) * v.y;
-    sxz += double(v.x) * v.z;
-    sxx += double(v.x) * v.x;
-    syy += double(v.y) * v.y;
-    szz += double(v.z) * v.z;
+    sxy += double(v.x) * double(v.y);
+    sxz += double(v.x) * double(v.z);
+    sxx += double(v.x) * double(v.x);
+    syy += double(v.y) * double(v.y);
+    szz += double(v.z) * double(v.z);
   }
   EXPECT_LT(std::fabs(sxy / std::sqrt(sxx * syy)), 0.05);
   EXPECT_LT(std::fabs(sxz / std::sqrt(sxx * szz)), 0.05);

@@ -117,7 +117,7 @@ namespace {
 // distance because the direction is divided by the voxel size too.
 bool to_cells(const Lattice& l, const Vec3f& o, const Vec3f& d, float& tmin, float& tmax, Vec3n& eye, Vec3n& dir) {
   const auto inv_v = float(1.0 / l.voxel);
-  eye = Vec3n(float(o.x - l.origin.x) * inv_v, float(o.y - l.origin.y) * inv_v, float(o.z - l.origin.z) * inv_v);
+  eye = Vec3n(float(double(o.x) - l.origin.x) * inv_v, float(double(o.y) - l.origin.y) * inv_v, float(double(o.z) - l.origin.z) * inv_v);
   dir = Vec3n(d.x * inv_v, d.y * inv_v, d.z * inv_v);
   const float hi[3] = {float(l.dims.x), float(l.dims.y), float(l.dims.z)};
   for (int a = 0; a < 3; ++a) {
