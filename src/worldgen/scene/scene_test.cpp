@@ -123,10 +123,10 @@ max = [4000, 400, 4000]
 voxel_size = 1.0
 )" + "\n", "budget.toml");
   Scene small = s;
-  small.world.memory_budget_mib = 64;
+  small.world.memory_budget_mib = 1024;
   try {
     instantiate(small);
-    FAIL() << "a 6.4 G-voxel layer fit in 64 MiB";
+    FAIL() << "a 6.4 G-voxel layer fit in 1 GiB";
   } catch (const BudgetError& e) {
     EXPECT_NE(std::string(e.what()).find("world.memory_budget_mib"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("big"), std::string::npos) << e.what();
