@@ -180,3 +180,24 @@ def test_terrain_mesh_object_renders_the_terrain_as_geometry(tmp_path):
     (tmp_path / "bad.toml").write_text(scene.replace('terrain = "ridges"', 'terrain = "sky"'))
     proc = run("render", tmp_path / "bad.toml", "-o", tmp_path / "b.png")
     assert proc.returncode == 2 and "object[0].terrain" in proc.stderr
+
+
+def image_error(a, b):
+    d = np.abs(a.astype(float) - b.astype(float))
+    return d.mean(), np.percentile(d, 99)
+
+
+def test_default_render_matches_its_reference(default_render):
+    """Regression: the 96 × 54, 1 spp default render against tests/cli/data (8-bit sRGB):
+    mean absolute error ≤ 1 level and 99th percentile ≤ 6 levels. Re-make the reference
+    (and say why in the commit) when a change is meant to alter the image."""
+    _, image, _ = default_render
+    mean, p99 = image_error(read_png(image), read_png(ROOT / "tests" / "cli" / "data" / "default_96x54.png"))
+    assert mean <= 1.0 and p99 <= 6.0, f"mean {mean:.2f}, 99th percentile {p99:.1f} levels"
+
+
+def test_cumulus_render_matches_its_reference(tmp_path):
+    run("render", ROOT / "scenes" / "cumulus_study.toml", "-o", tmp_path / "c.png", "--width", "64", "--height", "36",
+        "--spp", "2", check=True)
+    mean, p99 = image_error(read_png(tmp_path / "c.png"), read_png(ROOT / "tests" / "cli" / "data" / "cumulus_64x36.png"))
+    assert mean <= 1.0 and p99 <= 6.0, f"mean {mean:.2f}, 99th percentile {p99:.1f} levels"
