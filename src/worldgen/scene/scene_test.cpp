@@ -184,3 +184,28 @@ voxel_size = 2.0
 
 }  // namespace
 }  // namespace wg::scene
+
+namespace wg::scene {
+namespace {
+
+TEST(Scene, ProceduralTerrainStandsAtItsBaseHeight) {
+  const Scene s = parse_scene(R"(
+[[volume]]
+name = "plain"
+kind = "terrain"
+min = [0, 100, 0]
+max = [1000, 600, 1000]
+voxel_size = 10
+texel_size = 250
+base_height = 220
+)", "procedural.toml");
+  const World w = bake_world(s, {});
+  const auto* t = w.instances[0].terrain;
+  ASSERT_NE(t, nullptr);
+  EXPECT_DOUBLE_EQ(t->map_height(500.0, 500.0), 320.0);  // min.y + base_height
+  EXPECT_EQ(w.volumes[0]->at({500.0, 310.0, 500.0}).density, 1.0f);
+  EXPECT_EQ(w.volumes[0]->at({500.0, 335.0, 500.0}).density, 0.0f);
+}
+
+}  // namespace
+}  // namespace wg::scene

@@ -53,6 +53,7 @@ TerrainDesc parse_terrain(TomlReader& r, MaterialTable& mt, const fs::path& dir,
   auto& p = d.params;
   p.box = v.box;
   p.seed = v.seed;
+  p.datum = r.opt_number("datum", -1e9, 1e9, "m");
   if (auto hm = r.opt_string("heightmap")) {
     d.heightmap = dir / *hm;
     if (!fs::exists(d.heightmap)) r.fail("heightmap", fmt::format("no such file: {}", d.heightmap.string()));
@@ -60,10 +61,9 @@ TerrainDesc parse_terrain(TomlReader& r, MaterialTable& mt, const fs::path& dir,
   } else {
     d.texel_size = r.number_positive("texel_size", d.texel_size, 1e6, "m");
     d.base_height = r.number("base_height", d.base_height, 0.0, v.box.extent().y, "m (above min.y)");
-    p.datum = 0.0;
+    if (!p.datum) p.datum = 0.0;  // the flat map's texels hold base_height itself
   }
   p.height_scale = r.number("height_scale", p.height_scale, 0.0, 1e5);
-  p.datum = r.opt_number("datum", -1e9, 1e9, "m");
   p.water_level = r.opt_number("water_level", -1e9, 1e9, "m");
   p.surface_depth = r.number("surface_depth", p.surface_depth, 0.0, 1e4, "m");
   p.fallback.type = parse_type(r, "type", model::ElementType::Soil);

@@ -66,7 +66,9 @@ struct RenderVolume::Impl {
   }
 
   // the field of one surface kind at cell-space point q (voxel i spans [i, i+1)), trilinear
-  // between voxel centres; returns the material of the densest contributing voxel
+  // between voxel centres; `material` gets the material of the surface voxel there: the
+  // nearest partly covered voxel (density < 1), else the nearest one (full voxels deep in a
+  // terrain hold its bedrock, not what its surface is dressed in)
   static float field(Accessors& a, SurfaceKind kind, const Vec3n& q, int32_t* material = nullptr) {
     const float x = q[0] - 0.5f, y = q[1] - 0.5f, z = q[2] - 0.5f;
     const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
@@ -81,8 +83,9 @@ struct RenderVolume::Impl {
       const float dv = a.d.getValue(ijk);
       const float wt = ((c & 1) ? u : 1 - u) * (((c >> 1) & 1) ? v : 1 - v) * (((c >> 2) & 1) ? w : 1 - w);
       f += wt * dv;
-      if (material && wt * dv > best) {
-        best = wt * dv;
+      const float score = wt + (dv < 1.0f ? 2.0f : 0.0f);
+      if (material && score > best) {
+        best = score;
         *material = material_of(code);
       }
     }
