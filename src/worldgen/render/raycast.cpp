@@ -247,6 +247,7 @@ Film render_raycast(const RenderScene& scene, const RenderSettings& set, RenderS
   set.progress("light cache", 0.0);
   const LightCache cache(scene, sigma_t, set.light_cache_cell, stats);
   stats.cache_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  set.progress("light cache", 1.0);
 
   const Camera& cam = scene.camera;
   Film film;
