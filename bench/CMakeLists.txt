@@ -11,4 +11,4 @@ else()
 endif()
 
 add_executable(wg_bench_bake bake_bench.cpp)
-target_link_libraries(wg_bench_bake PRIVATE wg_volume wg_model wg_core benchmark::benchmark wg_optimize)
+target_link_libraries(wg_bench_bake PRIVATE wg_io wg_volume wg_model wg_core benchmark::benchmark wg_optimize)

@@ -7,7 +7,11 @@
 #include <worldgen/model/constant.h>
 #include <worldgen/model/cumulus.h>
 #include <worldgen/model/terrain.h>
+#include <worldgen/io/vdb_io.h>
+#include <worldgen/volume/vdb_field.h>
 #include <worldgen/volume/volume.h>
+
+#include <filesystem>
 
 namespace {
 
@@ -75,6 +79,25 @@ void BM_BakeConstant(benchmark::State& state) {
   run(state, c, {{0, 0, 0}, {512, 512, 512}}, 1.0);
 }
 BENCHMARK(BM_BakeConstant)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// kind = "vdb": a cumulus written to a .vdb, read back and resampled (fitted) onto a new lattice
+void BM_BakeVdbImport(benchmark::State& state) {
+  static const std::filesystem::path file = [] {
+    model::CumulusParams p;
+    p.box = {{-500, 0, -500}, {500, 800, 500}};
+    p.blob_count = 40;
+    p.radius_min = 60;
+    p.radius_max = 160;
+    const model::Cumulus c(p);
+    const auto v = volume::bake(c, volume::Lattice::fit(p.box, 5.0), {}, {"src", {}});
+    const auto f = std::filesystem::temp_directory_path() / "wg_bench_import.vdb";
+    io::write_vdb(f, *v, {{"cloud"}, {}});
+    return f;
+  }();
+  static const auto field = volume::load_vdb_field({.file = file, .fit = Box3d{{0, 0, 0}, {1000, 800, 1000}}});
+  run(state, *field, {{0, 0, 0}, {1000, 800, 1000}}, 4.0);
+}
+BENCHMARK(BM_BakeVdbImport)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
