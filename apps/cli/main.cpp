@@ -24,9 +24,22 @@ namespace {
 volatile std::sig_atomic_t g_interrupted = 0;
 void on_sigint(int) { g_interrupted = 1; }
 
-int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::string& report, int threads) {
+int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::string& report, int threads, bool dry_run) {
   wg::ThreadLimit limit(threads);
   const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
+  if (dry_run) {
+    // validate, load inputs, estimate memory: everything but baking and writing
+    const auto instances = wg::scene::instantiate(scene);
+    uint64_t total = 0;
+    for (const auto& i : instances) {
+      fmt::print("{:<16} {:<12} {} × {} × {} voxels, estimated {:.1f} MiB\n", i.desc->name, i.desc->kind, i.lattice.dims.x,
+                 i.lattice.dims.y, i.lattice.dims.z, double(i.estimate.bytes) / (1024.0 * 1024.0));
+      total += i.estimate.bytes;
+    }
+    fmt::print("{} is valid: {} volumes, estimated {:.1f} MiB of {} MiB budget; nothing written\n", scene_file.string(),
+               instances.size(), double(total) / (1024.0 * 1024.0), scene.world.memory_budget_mib);
+    return 0;
+  }
   wg::cli::ProgressBar bar;
   wg::scene::BuildOptions opt;
   opt.out_dir = out_dir;
@@ -79,6 +92,8 @@ int main(int argc, char** argv) {
   build->add_option("--out", out_dir, "Output folder (created if missing)")->required();
   build->add_option("--report", report, "Write a JSON report: per volume its active voxels, memory and seconds");
   build->add_option("--threads", threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
+  bool dry_run = false;
+  build->add_flag("--dry-run", dry_run, "Validate the scene, load its inputs and estimate memory; bake and write nothing");
 
   auto* render = app.add_subcommand("render", "Render a scene (baking its volumes) to a PNG (sRGB) or EXR (linear) image");
   fs::path render_scene;
@@ -108,7 +123,7 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, on_sigint);
   try {
-    if (*build) return run_build(scene_file, out_dir, report, threads);
+    if (*build) return run_build(scene_file, out_dir, report, threads, dry_run);
     if (*render) {
       if (*integrator_opt) ropt.integrator = integrator;
       if (*spp_opt) ropt.spp = spp;
