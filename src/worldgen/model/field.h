@@ -61,6 +61,12 @@ class Field {
   /// Uniform only when certain. Cheap (no per-voxel work); used to skip space and to estimate
   /// memory before anything is allocated.
   virtual BlockClass classify(const Box3d& box, VoxelSample& uniform) const = 0;
+  /// @brief The same for the voxels of `block` that lie in the lattice (`count` per axis,
+  /// each ≤ 8). Fields that can be exact cheaply override it; the default asks classify().
+  virtual BlockClass classify_block(const Block& block, const Vec3i& count, VoxelSample& uniform) const {
+    const Box3d b = block.bounds();
+    return classify({b.lo, b.lo + Vec3d(count) * block.voxel}, uniform);
+  }
   /// @brief The 512 samples of a block, in block_index order. Pure and thread-safe.
   virtual void sample_block(const Block& block, VoxelSample* out) const = 0;
 };

@@ -200,13 +200,10 @@ BlockClass Terrain::classify(const Box3d& box, VoxelSample& uniform) const {
   return BlockClass::Mixed;
 }
 
-void Terrain::sample_block(const Block& block, VoxelSample* out) const {
+void Terrain::column_heights(const Block& block, double* H) const {
   const double v = block.voxel;
-  const bool has_water = m_params.water_level.has_value();
-  const double water = m_params.water_level.value_or(0.0);
   // the surface of the block's 64 columns, the detail in one batched call
   constexpr int kCols = kBlockDim * kBlockDim;
-  double H[kCols];
   for (int c = 0; c < kCols; ++c) H[c] = map_height(block.first.x + (c / kBlockDim) * v, block.first.z + (c % kBlockDim) * v);
   if (m_params.amplitude > 0) {
     float u[kCols], w[kCols], g[kCols], d[kCols];
@@ -219,6 +216,39 @@ void Terrain::sample_block(const Block& block, VoxelSample* out) const {
     m_fractal.eval2(u, w, g, d, kCols);
     for (int c = 0; c < kCols; ++c) H[c] += m_params.amplitude * (double(d[c]) - detail_mean(g[c])) / m_sigma0;
   }
+}
+
+BlockClass Terrain::classify_block(const Block& block, const Vec3i& count, VoxelSample& uniform) const {
+  const Box3d b = block.bounds();
+  const Box3d box{b.lo, b.lo + Vec3d(count) * block.voxel};
+  const BlockClass bound = classify(box, uniform);
+  if (bound != BlockClass::Mixed) return bound;
+  // undecided by the bounds: the exact surface at the voxels' columns decides
+  double H[kBlockDim * kBlockDim];
+  column_heights(block, H);
+  double lo = 1e300, hi = -1e300;
+  for (int i = 0; i < count.x; ++i)
+    for (int k = 0; k < count.z; ++k) {
+      lo = std::min(lo, H[i * kBlockDim + k]);
+      hi = std::max(hi, H[i * kBlockDim + k]);
+    }
+  const double v = block.voxel;
+  const double bottom = block.first.y - 0.5 * v, top_centre = block.first.y + (count.y - 1) * v;
+  const double water = m_params.water_level.value_or(-1e300);
+  if (bottom >= hi && bottom >= water) return BlockClass::Empty;  // no voxel holds ground or water
+  if (top_centre + 0.5 * v <= lo && lo - top_centre > m_params.surface_depth) {
+    uniform = {1.0f, int32_t(m_params.bedrock_type), m_params.bedrock_material};  // every voxel full and deep
+    return BlockClass::Uniform;
+  }
+  return BlockClass::Mixed;
+}
+
+void Terrain::sample_block(const Block& block, VoxelSample* out) const {
+  const double v = block.voxel;
+  const bool has_water = m_params.water_level.has_value();
+  const double water = m_params.water_level.value_or(0.0);
+  double H[kBlockDim * kBlockDim];
+  column_heights(block, H);
   for (int i = 0; i < kBlockDim; ++i)
     for (int k = 0; k < kBlockDim; ++k) {
       const double x = block.first.x + i * v, z = block.first.z + k * v;

@@ -93,12 +93,15 @@ class Terrain final : public Field {
   std::vector<float> sample_heights(int nx, int nz) const;
 
   BlockClass classify(const Box3d& box, VoxelSample& uniform) const override;
+  /// @brief Exact for blocks the bounds leave undecided: the surface at its columns.
+  BlockClass classify_block(const Block& block, const Vec3i& count, VoxelSample& uniform) const override;
   void sample_block(const Block& block, VoxelSample* out) const override;
 
  private:
   size_t idx(int i, int j) const { return size_t(j) * size_t(m_w) + size_t(i); }
   template <typename F> double bilinear(const std::vector<F>& v, double x, double z) const;
   void range_over(const Box3d& box, double& lo, double& hi) const;
+  void column_heights(const Block& block, double* H) const;  // the 8 × 8 columns, as sample_block sees them
 
   TerrainParams m_params;
   int m_w = 0, m_h = 0;

@@ -95,7 +95,11 @@ Classified classify_all(const model::Field& field, const Lattice& l, const Block
   c.cls.resize(bg.count());
   c.uniform.resize(bg.count());
   parallel_for(bg.count(), 256, [&](size_t b0, size_t b1) {
-    for (size_t b = b0; b < b1; ++b) c.cls[b] = uint8_t(field.classify(block_box(l, bg.coord(b)), c.uniform[b]));
+    for (size_t b = b0; b < b1; ++b) {
+      const Vec3i bc = bg.coord(b);
+      const Vec3i count = min(Vec3i(kBlockDim), l.dims - bc * kBlockDim);
+      c.cls[b] = uint8_t(field.classify_block(block_at(l, bc), count, c.uniform[b]));
+    }
   });
   return c;
 }

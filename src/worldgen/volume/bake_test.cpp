@@ -247,3 +247,55 @@ TEST(Bake, CancelStopsTheBake) {
 
 }  // namespace
 }  // namespace wg::volume
+
+namespace wg::volume {
+namespace {
+
+// Empty and Uniform are promises: sampling such a block must give exactly that.
+TEST(Bake, ClassificationNeverContradictsTheSamples) {
+  const model::HeightMap map = model::testing::smooth_map(32, 32, 40.0);
+  auto tp = terrain_params(map, 10.0, 200.0);
+  tp.amplitude = 4.0;
+  tp.water_level = 30.0;
+  const model::Terrain terrain(map, tp);
+  model::CumulusParams cp;
+  cp.box = {{0, 0, 0}, {320, 200, 320}};
+  cp.blob_count = 30;
+  cp.radius_min = 20;
+  cp.radius_max = 50;
+  cp.noise_amplitude = 8;
+  cp.turbulence_amplitude = 5;
+  const model::Cumulus cumulus(cp);
+  model::CloudLayerParams lp;
+  lp.box = {{0, 0, 0}, {320, 200, 320}};
+  lp.y0 = 60;
+  lp.y1 = 150;
+  const model::CloudLayer layer(lp);
+  for (const model::Field* f : std::initializer_list<const model::Field*>{&terrain, &cumulus, &layer}) {
+    const Lattice l = Lattice::fit({{0, 0, 0}, {320, 200, 320}}, 1.5);  // blocks clipped at the far faces
+    int decided = 0;
+    for (int bx = 0; bx * 8 < l.dims.x; ++bx)
+      for (int by = 0; by * 8 < l.dims.y; ++by)
+        for (int bz = 0; bz * 8 < l.dims.z; ++bz) {
+          const model::Block b{l.center(bx * 8, by * 8, bz * 8), l.voxel};
+          const Vec3i count = min(Vec3i(8), l.dims - Vec3i(bx, by, bz) * 8);
+          model::VoxelSample u;
+          const model::BlockClass c = f->classify_block(b, count, u);
+          if (c == model::BlockClass::Mixed) continue;
+          ++decided;
+          model::VoxelSample s[model::kBlockVoxels];
+          f->sample_block(b, s);
+          for (int i = 0; i < count.x; ++i)
+            for (int j = 0; j < count.y; ++j)
+              for (int k = 0; k < count.z; ++k) {
+                const model::VoxelSample& v = s[model::block_index(i, j, k)];
+                if (c == model::BlockClass::Empty) ASSERT_EQ(v.density, 0.0f) << bx << "," << by << "," << bz;
+                else ASSERT_EQ(v, u) << bx << "," << by << "," << bz;
+              }
+        }
+    EXPECT_GT(decided, 100);
+  }
+}
+
+}  // namespace
+}  // namespace wg::volume
