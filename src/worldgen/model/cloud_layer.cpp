@@ -32,13 +32,20 @@ CloudLayer::CloudLayer(const CloudLayerParams& params)
   params.validate();
 }
 
-double CloudLayer::zone_factor(double y) const {
+double CloudLayer::zone(double y, bool& outer) const {
   const auto& p = m_params;
+  outer = false;
   if (y < p.y0 || y > p.y1) return 0.0;
   const double s_lo = y - p.y0, s_hi = p.y1 - y;
+  outer = s_lo < p.lower || s_hi < p.upper;
   if (s_lo < p.lower) return std::pow(s_lo / p.lower, p.n_lower);
   if (s_hi < p.upper) return std::pow(s_hi / p.upper, p.n_upper);
   return 1.0;
+}
+
+double CloudLayer::zone_factor(double y) const {
+  bool outer;
+  return zone(y, outer);
 }
 
 float CloudLayer::density(const Vec3d& p) const { return from_fbm(p, m_fbm.eval3(Vec3f(p))); }
@@ -48,12 +55,11 @@ float CloudLayer::from_fbm(const Vec3d& p, float fbm) const {
   if (p.y < c.y0 || p.y > c.y1 || p.x < c.box.lo.x || p.x > c.box.hi.x || p.z < c.box.lo.z || p.z > c.box.hi.z) return 0.0f;
   const double base = std::max(double(fbm) + c.coverage, 0.0);
   if (base <= 0.0) return 0.0f;
-  const double s_lo = p.y - c.y0, s_hi = c.y1 - p.y;
+  bool outer;
+  const double falloff = zone(p.y, outer);
   double d = base;
-  if (s_lo < c.lower || s_hi < c.upper) {
+  if (outer) {
     // outer zones: (s/ΔZ)^n · base · noise01 on a decorrelated domain
-    const bool lower_zone = s_lo < c.lower;
-    const double falloff = lower_zone ? std::pow(s_lo / c.lower, c.n_lower) : std::pow(s_hi / c.upper, c.n_upper);
     const Vec3f q01 = Vec3f(p) * float(c.fbm.frequency) + noise::kDecorrelate[1];
     d = falloff * base * 0.5 * (double(m_perlin01(q01)) + 1.0);
   }

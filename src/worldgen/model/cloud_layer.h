@@ -47,6 +47,7 @@ class CloudLayer final : public Field {
 
  private:
   float from_fbm(const Vec3d& p, float fbm) const;  // the zones applied to an fBm value
+  double zone(double y, bool& outer) const;         // (s/ΔZ)^n, and whether y is in an outer zone
 
   CloudLayerParams m_params;
   noise::Fractal m_fbm;

@@ -80,15 +80,19 @@ float Cumulus::evaluate(const Vec3d& v, std::span<const Blob> blobs) const {
   if (p.noise_amplitude > 0) P += Vec3d(noise::vector_noise(m_perlin, q)) * p.noise_amplitude;
   if (p.turbulence_amplitude > 0)
     P += Vec3d(noise::vector_turbulence(m_perlin, q, p.turbulence_octaves)) * p.turbulence_amplitude;
+  return shape(P, p.B < 1.0 ? double(noise::turbulence(m_perlin, q, p.turbulence_octaves)) : 0.0, blobs);
+}
+
+float Cumulus::shape(const Vec3d& P, double turbulence, std::span<const Blob> blobs) const {
+  const auto& p = m_params;
   double d1 = 0.0;
   for (const Blob& blob : blobs) {
     const Vec3d d = P - blob.center;
     const double r2 = dot(d, d);
     if (r2 < blob.radius * blob.radius) d1 += blob_field(std::sqrt(r2), blob.radius);
   }
-  if (d1 <= 0.0) return 0.0f;
-  const double d2 = p.B < 1.0 ? double(noise::turbulence(m_perlin, q, p.turbulence_octaves)) : 0.0;
-  const double blend = std::clamp(p.B * d1 + (1.0 - p.B) * d2, 0.0, 1.0);
+  if (d1 <= 0.0) return 0.0f;  // the turbulence blend acts inside the blobs only
+  const double blend = std::clamp(p.B * d1 + (1.0 - p.B) * turbulence, 0.0, 1.0);
   return float(std::pow(blend * p.max_density, p.k));
 }
 
@@ -164,17 +168,7 @@ void Cumulus::sample_block(const Block& block, VoxelSample* out) const {
   for (int n = 0; n < N; ++n) {
     const Vec3d v = block.first + Vec3d((n >> 6) & 7, (n >> 3) & 7, n & 7) * block.voxel;
     if (v.y < m_base) continue;  // the flat base
-    const Vec3d P = v + Vec3d(disp[0][n], disp[1][n], disp[2][n]);
-    double d1 = 0.0;
-    for (const Blob& blob : near) {
-      const Vec3d d = P - blob.center;
-      const double r2 = dot(d, d);
-      if (r2 < blob.radius * blob.radius) d1 += blob_field(std::sqrt(r2), blob.radius);
-    }
-    if (d1 <= 0.0) continue;
-    const double d2 = p.B < 1.0 ? double(turb[n]) : 0.0;
-    const double blend = std::clamp(p.B * d1 + (1.0 - p.B) * d2, 0.0, 1.0);
-    const auto d = float(std::pow(blend * p.max_density, p.k));
+    const float d = shape(v + Vec3d(disp[0][n], disp[1][n], disp[2][n]), p.B < 1.0 ? double(turb[n]) : 0.0, near);
     if (d > 0.0f) out[n] = {d, int32_t(ElementType::Cloud), p.material};
   }
 }

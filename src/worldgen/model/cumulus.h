@@ -64,6 +64,8 @@ class Cumulus final : public Field {
  private:
   void place_blobs();
   float evaluate(const Vec3d& v, std::span<const Blob> blobs) const;
+  // δ from the perturbed position P and δ2 = Turbulence(V): blob sum, blend, Mδ, k
+  float shape(const Vec3d& P, double turbulence, std::span<const Blob> blobs) const;
 
   CumulusParams m_params;
   noise::Perlin m_perlin;

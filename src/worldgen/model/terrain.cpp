@@ -150,12 +150,17 @@ double Terrain::detail_mean(double g) const {
   return lerp(t - k, m_mean_table[size_t(k)], m_mean_table[size_t(k) + 1]);
 }
 
-double Terrain::detail(double x, double z) const {
-  const double g = steepness(x, z);
+void Terrain::detail_coords(double x, double z, float& u, float& v) const {
   // the first octave's dominant wavelength is one texel: Perlin noise oscillates over about
   // two lattice cells, so the lattice is half a texel (docs/decisions.md)
-  const float u = float(kLatticePerTexel * (x - m_params.box.lo.x) / m_sx);
-  const float v = float(kLatticePerTexel * (z - m_params.box.lo.z) / m_sz);
+  u = float(kLatticePerTexel * (x - m_params.box.lo.x) / m_sx);
+  v = float(kLatticePerTexel * (z - m_params.box.lo.z) / m_sz);
+}
+
+double Terrain::detail(double x, double z) const {
+  const double g = steepness(x, z);
+  float u, v;
+  detail_coords(x, z, u, v);
   return (double(m_fractal.eval2(u, v, float(g))) - detail_mean(g)) / m_sigma0;
 }
 
@@ -209,8 +214,7 @@ void Terrain::column_heights(const Block& block, double* H) const {
     float u[kCols], w[kCols], g[kCols], d[kCols];
     for (int c = 0; c < kCols; ++c) {
       const double x = block.first.x + (c / kBlockDim) * v, z = block.first.z + (c % kBlockDim) * v;
-      u[c] = float(kLatticePerTexel * (x - m_params.box.lo.x) / m_sx);
-      w[c] = float(kLatticePerTexel * (z - m_params.box.lo.z) / m_sz);
+      detail_coords(x, z, u[c], w[c]);
       g[c] = float(steepness(x, z));
     }
     m_fractal.eval2(u, w, g, d, kCols);

@@ -101,7 +101,8 @@ class Terrain final : public Field {
   size_t idx(int i, int j) const { return size_t(j) * size_t(m_w) + size_t(i); }
   template <typename F> double bilinear(const std::vector<F>& v, double x, double z) const;
   void range_over(const Box3d& box, double& lo, double& hi) const;
-  void column_heights(const Block& block, double* H) const;  // the 8 × 8 columns, as sample_block sees them
+  void column_heights(const Block& block, double* H) const;
+  void detail_coords(double x, double z, float& u, float& v) const;  // world → the detail's lattice  // the 8 × 8 columns, as sample_block sees them
 
   TerrainParams m_params;
   int m_w = 0, m_h = 0;

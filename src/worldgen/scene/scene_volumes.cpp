@@ -40,12 +40,7 @@ void parse_fractal(TomlReader& t, noise::FractalParams& f) {
   f.offset = t.number("offset", f.offset, 0.0, 4.0);
   f.gain = t.number("gain", f.gain, 0.0, 8.0);
   f.frequency = t.number_positive("frequency", f.frequency, 1e3);
-  f.weights = t.numbers("weights", -1e300, 1e300);
-  for (size_t i = 0; i < f.weights.size(); ++i)
-    if (!(f.weights[i] >= 0.0 && f.weights[i] <= 1.0))
-      t.fail(fmt::format("weights[{}]", i), fmt::format("must be in [0, 1] (a limiting factor), got {}", f.weights[i]));
-  if (!f.weights.empty() && int(f.weights.size()) != f.octaves)
-    t.fail("weights", fmt::format("must have one entry per octave ({}), got {}", f.octaves, f.weights.size()));
+  f.weights = t.numbers("weights", -1e300, 1e300);  // ranges and count: FractalParams::validate()
 }
 
 TerrainDesc parse_terrain(TomlReader& r, MaterialTable& mt, const fs::path& dir, const VolumeDesc& v) {
