@@ -12,7 +12,7 @@
 #include <worldgen/core/parallel.h>
 #include <worldgen/io/vdb_io.h>
 #include <worldgen/scene/build.h>
-#include <worldgen/scene/render.h>
+#include <worldgen/scene/render_job.h>
 #include <worldgen/scene/scene.h>
 
 #include "progress_bar.h"
@@ -71,10 +71,13 @@ int run_render(const fs::path& scene_file, wg::scene::RenderOptions opt, const s
   const auto rep = wg::scene::render(scene, opt);
   bar.finish_line();
   if (!report.empty()) wg::write_file_atomic(report, rep.to_json());
-  fmt::print("wrote {} ({} × {}, {} spp, {}) in {:.2f} s: {:.2f} s bake, {:.2f} s light cache, {:.2f} s render; {} rays traced\n",
-             opt.image.string(), rep.width, rep.height, rep.spp, rep.integrator, rep.seconds, rep.bake_seconds,
-             rep.stats.cache_seconds, rep.stats.seconds - rep.stats.cache_seconds, rep.rays());
-  return 0;
+  const double sampling = rep.stats.seconds - rep.stats.cache_seconds;
+  fmt::print("{} {} ({} × {}, {} spp{}, {}) in {:.2f} s: {:.2f} s bake, {:.2f} s {}, {:.2f} s sampling; {} rays traced, {:.2f} M rays/s\n",
+             rep.stats.interrupted ? "interrupted: wrote" : "wrote", opt.image.string(), rep.width, rep.height, rep.spp,
+             rep.stats.interrupted || rep.spp < rep.spp_asked ? fmt::format(" of {}", rep.spp_asked) : std::string(), rep.integrator,
+             rep.seconds, rep.bake_seconds, rep.stats.cache_seconds, rep.integrator == "raycast" ? "light cache" : "majorants", sampling,
+             rep.rays(), sampling > 0 ? double(rep.rays()) / sampling * 1e-6 : 0.0);
+  return rep.stats.interrupted ? 1 : 0;
 }
 
 }  // namespace
@@ -104,7 +107,9 @@ int main(int argc, char** argv) {
   render->add_option("scene", render_scene, "Scene file (TOML)")->required()->check(CLI::ExistingFile);
   render->add_option("-o,--output", ropt.image, "Output image, .png or .exr")->required();
   auto* integrator_opt = render->add_option("--integrator", integrator, "raycast (the paper's hybrid ray tracer) | volpath");
-  auto* spp_opt = render->add_option("--spp", spp, "Samples per pixel (overrides render.spp)");
+  auto* spp_opt = render->add_option("--spp", spp, "Samples per pixel (overrides render.spp); with --time, the most");
+  double time_s = 0.0;
+  auto* time_opt = render->add_option("--time", time_s, "Seconds of sampling: refine until then (overrides render.time)");
   auto* width_opt = render->add_option("--width", width, "Image width (overrides camera.width)");
   auto* height_opt = render->add_option("--height", height, "Image height (overrides camera.height)");
   render->add_option("--threads", render_threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
@@ -127,6 +132,7 @@ int main(int argc, char** argv) {
     if (*render) {
       if (*integrator_opt) ropt.integrator = integrator;
       if (*spp_opt) ropt.spp = spp;
+      if (*time_opt) ropt.time = time_s;
       if (*width_opt) ropt.width = width;
       if (*height_opt) ropt.height = height;
       if (*seed_opt) ropt.seed = seed;

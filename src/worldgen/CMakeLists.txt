@@ -32,11 +32,12 @@ wg_library(geometry
   PUBLIC wg_core
   PRIVATE embree)
 wg_library(render
-  SOURCES render/camera.cpp render/light_cache.cpp render/raycast.cpp
+  SOURCES render/camera.cpp render/sampling.cpp render/sky.cpp render/bsdf.cpp render/surfaces.cpp render/light_cache.cpp
+          render/media.cpp render/integrator.cpp render/raycast.cpp render/volpath.cpp
   PUBLIC wg_geometry wg_volume wg_core
   PRIVATE TBB::tbb)
 wg_library(scene
-  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render.cpp
+  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render_job.cpp
   PUBLIC wg_render wg_volume wg_model wg_core tomlplusplus::tomlplusplus
   PRIVATE wg_io)
 # NanoVDB's HDDA calls fminf per step; without finite-math gcc emits a libm call (a third of

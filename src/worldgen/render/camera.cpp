@@ -1,6 +1,6 @@
-#include <cmath>
+#include <worldgen/render/camera.h>
 
-#include <worldgen/render/render.h>
+#include <cmath>
 
 namespace wg::render {
 
@@ -13,17 +13,6 @@ Vec3f Camera::direction(float px, float py) const {
   const float sx = (2.0f * px / float(width) - 1.0f) * half_w;
   const float sy = (1.0f - 2.0f * py / float(height)) * half_h;
   return normalize(w + u * sx + v * sy);
-}
-
-Vec3f Sky::radiance(const Vec3f& d) const {
-  const float t = std::sqrt(std::clamp(d.y, 0.0f, 1.0f));
-  return horizon * (1.0f - t) + zenith * t;
-}
-
-Vec3f Sky::ambient() const {
-  // ∫ L(θ) cos θ dω / π over the hemisphere for L = horizon + (zenith − horizon)·sqrt(cos θ):
-  // ∫0^1 2μ·sqrt(μ) dμ = 4/5
-  return horizon + (zenith - horizon) * 0.8f;
 }
 
 }  // namespace wg::render

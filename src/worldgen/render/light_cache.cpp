@@ -3,104 +3,297 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <numeric>
 
 #include <worldgen/core/parallel.h>
+#include <worldgen/render/phase.h>
 
 namespace wg::render {
 
-float transmittance(const RenderScene& scene, const std::vector<float>& sigma_t, const Vec3f& p, const Vec3f& dir, float tmax) {
-  if (scene.geometry && scene.geometry->occluded(p, dir, 0.0f, tmax)) return 0.0f;
-  float tau = 0.0f;
+Rgb transmittance(const RenderScene& scene, const std::vector<Vec3f>& sigma_t, const volume::MarchOptions& options, const Vec3f& p,
+                  const Vec3f& dir, float tmax) {
+  if (scene.geometry && scene.geometry->occluded(p, dir, 0.0f, tmax)) return {};
+  Vec3f tau{};
   for (const auto& v : scene.volumes) {
     bool blocked = false;
-    tau += v->optical_depth(p, dir, 0.0f, tmax, sigma_t.data(), blocked);
-    if (blocked) return 0.0f;
+    tau += v->optical_depth(p, dir, 0.0f, tmax, sigma_t.data(), options, blocked);
+    if (blocked) return {};
   }
-  return std::exp(-tau);
+  return exp(-tau);
 }
 
-LightCache::LightCache(const RenderScene& scene, const std::vector<float>& sigma_t, int cell, RenderStats& stats)
-    : m_lights(scene.lights.size() + 1) {
-  constexpr uint64_t kMaxCells = uint64_t(16) << 20;  // per volume
-  constexpr uint64_t kTargetCells = 400000;
+// --- the sky quadrature -------------------------------------------------------------------
+
+namespace {
+constexpr int kTable = 1024;  // entries over cos θ ∈ [−1, 1]
+
+// fraction of the circle of directions at angle γ from d that lies in a cap of angular
+// radius α whose centre is at angle θ from d
+double circle_in_cap(double cos_g, double cos_t, double cos_a) {
+  const double sin_g = std::sqrt(std::max(0.0, 1.0 - cos_g * cos_g)), sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t));
+  const double den = sin_g * sin_t;
+  const double num = cos_a - cos_g * cos_t;
+  if (den < 1e-12) return cos_g * cos_t + den >= cos_a ? 1.0 : 0.0;
+  const double x = num / den;
+  if (x <= -1.0) return 1.0;
+  if (x >= 1.0) return 0.0;
+  return std::acos(x) / kPi;
+}
+}  // namespace
+
+SkyQuadrature::SkyQuadrature(const Sky& sky, int directions, const std::vector<float>& g_values) {
+  const int K = std::max(directions, 1);
+  const double cos_a = 1.0 - 2.0 / K;  // a cap of solid angle 4π/K
+  const double golden = kPi * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < K; ++k) {
+    const double y = 1.0 - (2.0 * k + 1.0) / K, r = std::sqrt(std::max(0.0, 1.0 - y * y)), phi = golden * k;
+    m_dirs.emplace_back(Vec3d(r * std::cos(phi), y, r * std::sin(phi)));
+  }
+  // the cap-mean radiance from 8 × 16 stratified directions in each cap
+  for (const Vec3f& c : m_dirs) {
+    const Frame f(c);
+    Rgb sum{};
+    for (int a = 0; a < 8; ++a)
+      for (int b = 0; b < 16; ++b) {
+        const double cz = 1.0 - (1.0 - cos_a) * (a + 0.5) / 8.0, sz = std::sqrt(std::max(0.0, 1.0 - cz * cz)), ph = 2.0 * kPi * (b + 0.5) / 16.0;
+        sum += sky.radiance(normalize(f.to_world(Vec3f(Vec3d(sz * std::cos(ph), sz * std::sin(ph), cz)))));
+      }
+    m_radiance.push_back(sum * (1.0f / 128.0f));
+  }
+  // the cap integral of HG at each cos θ: P(ω ∈ cap) for ω ~ HG around d, by inverting
+  // the CDF at 4096 midpoints (its density never has to be resolved, whatever g)
+  // (outside the forward cone)
+  for (float g : g_values) {
+    std::vector<float> tab(kTable + 1);
+    constexpr int kU = 4096;
+    std::vector<double> cos_g;
+    int inside = 0;
+    for (int i = 0; i < kU; ++i) {
+      const double c = sample_henyey_greenstein_cos(g, float((i + 0.5) / kU));
+      if (c >= cos_a) ++inside;  // the forward cone: as wide as a cap
+      else cos_g.push_back(c);
+    }
+    for (int e = 0; e <= kTable; ++e) {
+      const double cos_t = -1.0 + 2.0 * e / kTable;
+      double sum = 0.0;
+      for (double c : cos_g) sum += circle_in_cap(c, cos_t, cos_a);
+      tab[size_t(e)] = float(sum / kU);
+    }
+    m_tables.push_back(std::move(tab));
+    m_forward.push_back(float(inside) / float(kU));
+  }
+}
+
+float SkyQuadrature::cap_integral(size_t gi, float cos_theta) const {
+  const auto& tab = m_tables[gi];
+  const float x = (std::clamp(cos_theta, -1.0f, 1.0f) + 1.0f) * 0.5f * float(kTable);
+  const int i = std::min(int(x), kTable - 1);
+  const float f = x - float(i);
+  return tab[size_t(i)] * (1.0f - f) + tab[size_t(i) + 1] * f;
+}
+
+void SkyQuadrature::weights(size_t gi, const Vec3f& d, Rgb* c) const {
+  float sum = 0.0f;
+  for (size_t k = 0; k < m_dirs.size(); ++k) {
+    const float w = cap_integral(gi, dot(m_dirs[k], d));
+    c[k] = m_radiance[k] * w;
+    sum += w;
+  }
+  const float inv = sum > 0.0f ? (1.0f - m_forward[gi]) / sum : 0.0f;
+  for (size_t k = 0; k < m_dirs.size(); ++k) c[k] *= inv;
+}
+
+// --- the caches -----------------------------------------------------------------------------
+
+LightCache::Grid LightCache::build(const RenderScene& scene, const volume::RenderVolume& vol, const std::vector<Vec3f>& sigma_t, int r,
+                                   const std::vector<Vec3f>& dirs, const std::vector<size_t>& lights, int channels,
+                                   MemoryBudget& budget, RenderStats& stats, const volume::MarchOptions& mopt) {
+  Grid g;
+  const auto& l = vol.lattice();
+  g.cell = float(l.voxel * r);
+  g.inv_cell = 1.0f / g.cell;
+  g.origin = Vec3f(l.origin) + Vec3f(0.5f * g.cell);
+  g.dims = {(l.dims.x + r - 1) / r + 1, (l.dims.y + r - 1) / r + 1, (l.dims.z + r - 1) / r + 1};
+  g.layers = int(dirs.size() + lights.size());
+  g.channels = channels;
+  const size_t n = size_t(g.dims.x) * size_t(g.dims.y) * size_t(g.dims.z);
+  budget.charge(n * (sizeof(int32_t) + 1), fmt::format("the light cache index of volume \"{}\"", vol.name()));
+  // cells that trilinear lookups anywhere inside a medium voxel can touch: the corners of
+  // every cell its extent overlaps
+  std::vector<uint8_t> need(n, 0);
+  const float half = 0.5f * float(l.voxel) * g.inv_cell;
+  vol.for_each_medium_voxel([&](const Vec3i& c) {
+    const Vec3f q = (Vec3f(l.center(c.x, c.y, c.z)) - g.origin) * g.inv_cell;
+    const auto lo = [&](float x, int dim) { return std::clamp(int(std::floor(x - half)), 0, dim - 2); };
+    const auto hi = [&](float x, int dim) { return std::clamp(int(std::floor(x + half)), 0, dim - 2) + 1; };
+    for (int i = lo(q.x, g.dims.x); i <= hi(q.x, g.dims.x); ++i)
+      for (int j = lo(q.y, g.dims.y); j <= hi(q.y, g.dims.y); ++j)
+        for (int k = lo(q.z, g.dims.z); k <= hi(q.z, g.dims.z); ++k) need[g.index(i, j, k)] = 1;
+  });
+  std::vector<size_t> todo;
+  g.slot.assign(n, -1);
+  for (size_t c = 0; c < n; ++c)
+    if (need[c]) {
+      g.slot[c] = int32_t(todo.size());
+      todo.push_back(c);
+    }
+  const size_t per_cell = size_t(g.layers) * size_t(channels);
+  budget.charge(todo.size() * per_cell * sizeof(float),
+                fmt::format("the light cache of volume \"{}\" ({} cells × {} directions)", vol.name(), todo.size(), g.layers));
+  g.t.assign(todo.size() * per_cell, 1.0f);
   std::atomic<uint64_t> rays{0};
+  parallel_for(todo.size(), 64, [&](size_t b, size_t e) {
+    for (size_t t = b; t < e; ++t) {
+      const size_t c = todo[t];
+      const int i = int(c / (size_t(g.dims.y) * size_t(g.dims.z))), j = int((c / size_t(g.dims.z)) % size_t(g.dims.y)),
+                k = int(c % size_t(g.dims.z));
+      const Vec3f p = g.origin + Vec3f(float(i), float(j), float(k)) * g.cell;
+      float* out = g.t.data() + t * per_cell;
+      for (int layer = 0; layer < g.layers; ++layer) {
+        Vec3f dir;
+        Rgb e_dummy;
+        float dist = 1e30f;
+        if (size_t(layer) < lights.size()) light_at(scene.lights[lights[size_t(layer)]], p, dir, e_dummy, dist);
+        else dir = dirs[size_t(layer) - lights.size()];
+        const Rgb T = transmittance(scene, sigma_t, mopt, p, dir, dist);
+        if (channels == 1) out[layer] = T.x;
+        else for (int ch = 0; ch < 3; ++ch) out[layer * 3 + ch] = T[ch];
+      }
+    }
+    rays += (e - b) * (lights.size() + dirs.size());
+  });
+  stats.cache_rays += rays.load();
+  return g;
+}
+
+LightCache::LightCache(const RenderScene& scene, const std::vector<Vec3f>& sigma_t, const std::vector<float>& g_values,
+                       const Options& opt, MemoryBudget& budget, RenderStats& stats, const Progress& progress)
+    : m_lights(scene.lights.size()) {
+  constexpr uint64_t kSunTarget = 400000, kSkyTarget = 8000, kMaxCells = uint64_t(16) << 20;
+  if (opt.sky_directions > 0 && !scene.sky.black()) m_quadrature = SkyQuadrature(scene.sky, opt.sky_directions, g_values);
+  std::vector<Vec3f> sky_dirs;
+  for (size_t k = 0; k < m_quadrature.size(); ++k) sky_dirs.push_back(m_quadrature.direction(k));
+  std::vector<size_t> lights;
+  for (size_t i = 0; i < scene.lights.size(); ++i) lights.push_back(i);
+  // one channel unless some medium's extinction differs between channels
+  int channels = 1;
+  for (const auto& s : sigma_t)
+    if (s.x != s.y || s.y != s.z) channels = 3;
+  const volume::MarchOptions mopt{.water_medium = true, .find_surface = true, .inside_water = false, .filter = opt.filter, .coarse_blocking = true};
+  size_t done = 0;
   for (const auto& vol : scene.volumes) {
-    Grid g;
+    progress("light cache", double(done++) / double(scene.volumes.size()));
     if (!vol->has_media()) {
-      m_grids.push_back(g);
+      m_sun.emplace_back();
+      m_sky.emplace_back();
       continue;
     }
     const auto& l = vol->lattice();
-    // cell edge in voxels: as asked, or about kTargetCells cells over the media (the
-    // transmittance toward a light varies smoothly: a few voxels per cell follow it), and
-    // never a grid above kMaxCells
-    int r = std::max(cell, 1);
-    if (cell <= 0) {
-      uint64_t media = 0;
-      vol->for_each_medium_voxel([&](const Vec3i&) { ++media; });
-      r = std::max(1, int(std::lround(std::cbrt(double(media) / double(kTargetCells)))));
-      while (uint64_t((l.dims.x + r - 1) / r + 1) * uint64_t((l.dims.y + r - 1) / r + 1) * uint64_t((l.dims.z + r - 1) / r + 1) > kMaxCells) ++r;
-    }
-    g.cell = float(l.voxel * r);
-    g.inv_cell = 1.0f / g.cell;
-    g.origin = Vec3f(l.origin) + Vec3f(0.5f * g.cell);
-    g.dims = {(l.dims.x + r - 1) / r + 1, (l.dims.y + r - 1) / r + 1, (l.dims.z + r - 1) / r + 1};
-    const size_t n = size_t(g.dims.x) * size_t(g.dims.y) * size_t(g.dims.z);
-    // cells that trilinear lookups in media can touch: each medium voxel's cell and the next ones
-    std::vector<uint8_t> need(n, 0);
-    const auto index = [&](int i, int j, int k) { return (size_t(i) * size_t(g.dims.y) + size_t(j)) * size_t(g.dims.z) + size_t(k); };
-    vol->for_each_medium_voxel([&](const Vec3i& c) {
-      const Vec3f q = (Vec3f(l.center(c.x, c.y, c.z)) - g.origin) * g.inv_cell;
-      const int i = std::clamp(int(std::floor(q.x)), 0, g.dims.x - 2), j = std::clamp(int(std::floor(q.y)), 0, g.dims.y - 2),
-                k = std::clamp(int(std::floor(q.z)), 0, g.dims.z - 2);
-      for (int a = 0; a < 8; ++a) need[index(i + (a & 1), j + ((a >> 1) & 1), k + ((a >> 2) & 1))] = 1;
-    });
-    std::vector<size_t> todo;
-    for (size_t c = 0; c < n; ++c)
-      if (need[c]) todo.push_back(c);
-    g.t.assign(n * m_lights, 1.0f);
-    parallel_for(todo.size(), 64, [&](size_t b, size_t e) {
-      for (size_t t = b; t < e; ++t) {
-        const size_t c = todo[t];
-        const int i = int(c / (size_t(g.dims.y) * size_t(g.dims.z))), j = int((c / size_t(g.dims.z)) % size_t(g.dims.y)),
-                  k = int(c % size_t(g.dims.z));
-        const Vec3f p = g.origin + Vec3f(float(i), float(j), float(k)) * g.cell;
-        for (size_t li = 0; li < m_lights; ++li) {
-          Vec3f dir, e_dummy;
-          float dist = 1e30f;
-          if (li < scene.lights.size()) light_at(scene.lights[li], p, dir, e_dummy, dist);
-          else dir = {0.0f, 1.0f, 0.0f};  // the sky's ambient light comes from above
-          g.t[li * n + c] = transmittance(scene, sigma_t, p, dir, dist);
-        }
-      }
-      rays += (e - b) * m_lights;
-    });
-    m_grids.push_back(std::move(g));
+    const double media = double(vol->medium_voxel_count());
+    const auto fits = [&](int r) {
+      return uint64_t((l.dims.x + r - 1) / r + 1) * uint64_t((l.dims.y + r - 1) / r + 1) * uint64_t((l.dims.z + r - 1) / r + 1) <= kMaxCells;
+    };
+    // sun: as asked, or about kSunTarget cells over the media (the transmittance toward a
+    // light varies smoothly: a few voxels per cell follow it)
+    int r = opt.sun_cell > 0 ? opt.sun_cell : std::max(1, int(std::lround(std::cbrt(media / double(kSunTarget)))));
+    if (opt.sun_cell <= 0)
+      while (!fits(r)) ++r;
+    m_sun.push_back(lights.empty() ? Grid{} : build(scene, *vol, sigma_t, r, {}, lights, channels, budget, stats, mopt));
+    // sky: coarser, since it is a weighted mean over directions
+    int rs = std::max(r, int(std::lround(std::cbrt(media / double(kSkyTarget)))));
+    while (!fits(rs)) ++rs;
+    m_sky.push_back(sky_dirs.empty() ? Grid{} : build(scene, *vol, sigma_t, rs, sky_dirs, {}, channels, budget, stats, mopt));
   }
-  stats.cache_rays += rays.load();
+  progress("light cache", 1.0);
 }
 
 size_t LightCache::cells() const {
   size_t n = 0;
-  for (const auto& g : m_grids) n += g.t.size();
+  for (const auto& g : m_sun) n += g.t.size();
+  for (const auto& g : m_sky) n += g.t.size();
   return n;
 }
 
-float LightCache::lookup(size_t volume, size_t light, const Vec3f& p) const {
-  const Grid& g = m_grids[volume];
-  if (g.t.empty()) return 1.0f;
+bool LightCache::corners(const Grid& g, const Vec3f& p, Corners& c) const {
+  if (g.t.empty()) return false;
   const Vec3f q = (p - g.origin) * g.inv_cell;
   const float x = std::clamp(q.x, 0.0f, float(g.dims.x - 1) - 1e-3f), y = std::clamp(q.y, 0.0f, float(g.dims.y - 1) - 1e-3f),
               z = std::clamp(q.z, 0.0f, float(g.dims.z - 1) - 1e-3f);
   const int i = int(x), j = int(y), k = int(z);
   const float u = x - float(i), v = y - float(j), w = z - float(k);
-  const size_t n = size_t(g.dims.x) * size_t(g.dims.y) * size_t(g.dims.z);
-  const float* t = g.t.data() + light * n;
-  const auto at = [&](int a, int b, int c) { return t[(size_t(a) * size_t(g.dims.y) + size_t(b)) * size_t(g.dims.z) + size_t(c)]; };
-  const float c00 = lerp(w, at(i, j, k), at(i, j, k + 1)), c01 = lerp(w, at(i, j + 1, k), at(i, j + 1, k + 1));
-  const float c10 = lerp(w, at(i + 1, j, k), at(i + 1, j, k + 1)), c11 = lerp(w, at(i + 1, j + 1, k), at(i + 1, j + 1, k + 1));
-  return lerp(u, lerp(v, c00, c01), lerp(v, c10, c11));
+  for (int a = 0; a < 8; ++a) {
+    const int32_t s = g.slot[g.index(i + (a & 1), j + ((a >> 1) & 1), k + ((a >> 2) & 1))];
+    c.idx[a] = s < 0 ? size_t(-1) : size_t(s);
+    c.w[a] = ((a & 1) ? u : 1 - u) * (((a >> 1) & 1) ? v : 1 - v) * (((a >> 2) & 1) ? w : 1 - w);
+  }
+  return true;
+}
+
+Rgb LightCache::sun(size_t volume, size_t light, const Vec3f& p) const {
+  const Grid& g = m_sun[volume];
+  Corners c;
+  if (!corners(g, p, c)) return Rgb(1.0f);
+  Rgb T{};
+  const size_t per = size_t(g.layers) * size_t(g.channels);
+  for (int a = 0; a < 8; ++a) {
+    if (c.idx[a] == size_t(-1)) {
+      T += Rgb(c.w[a]);
+      continue;
+    }
+    const float* t = g.t.data() + c.idx[a] * per + light * size_t(g.channels);
+    T += (g.channels == 1 ? Rgb(t[0]) : Rgb(t[0], t[1], t[2])) * c.w[a];
+  }
+  return T;
+}
+
+bool LightCache::sky_corners(size_t volume, const Vec3f& p, SkyCorners& out) const {
+  Corners c;
+  if (!corners(m_sky[volume], p, c)) return false;
+  for (int a = 0; a < 8; ++a) {
+    out.slot[a] = c.idx[a] == size_t(-1) ? -1 : int32_t(c.idx[a]);
+    out.w[a] = c.w[a];
+  }
+  return true;
+}
+
+Rgb LightCache::sky_cell(size_t volume, int32_t slot, const Rgb* cw) const {
+  const Grid& g = m_sky[volume];
+  const size_t K = size_t(g.layers);
+  Rgb L{};
+  if (slot < 0) {
+    for (size_t k = 0; k < K; ++k) L += cw[k];
+    return L;
+  }
+  const float* t = g.t.data() + size_t(slot) * K * size_t(g.channels);
+  if (g.channels == 1)
+    for (size_t k = 0; k < K; ++k) L += cw[k] * t[k];
+  else
+    for (size_t k = 0; k < K; ++k) L += cw[k] * Rgb(t[3 * k], t[3 * k + 1], t[3 * k + 2]);
+  return L;
+}
+
+Rgb LightCache::sky(size_t volume, const Rgb* cw, const Vec3f& p) const {
+  const Grid& g = m_sky[volume];
+  Corners c;
+  if (!corners(g, p, c)) return {};
+  const size_t K = size_t(g.layers), per = K * size_t(g.channels);
+  // blend the K transmittances of the eight corners, then weigh them
+  float blend[3 * 256];
+  std::fill(blend, blend + per, 0.0f);
+  for (int a = 0; a < 8; ++a) {
+    const float w = c.w[a];
+    if (c.idx[a] == size_t(-1)) {
+      for (size_t x = 0; x < per; ++x) blend[x] += w;
+      continue;
+    }
+    const float* t = g.t.data() + c.idx[a] * per;
+    for (size_t x = 0; x < per; ++x) blend[x] += w * t[x];
+  }
+  Rgb L{};
+  if (g.channels == 1)
+    for (size_t k = 0; k < K; ++k) L += cw[k] * blend[k];
+  else
+    for (size_t k = 0; k < K; ++k) L += cw[k] * Rgb(blend[3 * k], blend[3 * k + 1], blend[3 * k + 2]);
+  return L;
 }
 
 }  // namespace wg::render

@@ -3,7 +3,8 @@
 // it, a mirror reflecting a known colour, iso-surfaces within half a voxel, single
 // scattering from a thin slab against its closed form, a cloud's shadow on the ground, and
 // bit-identical images with 1 and 2 threads.
-#include <worldgen/render/render.h>
+#include <worldgen/render/integrator.h>
+#include <worldgen/render/phase.h>
 
 #include <cmath>
 #include <cstring>
@@ -27,6 +28,11 @@ std::unique_ptr<volume::RenderVolume> medium_box(const Box3d& box, double voxel,
   return std::make_unique<volume::RenderVolume>(*baked);
 }
 
+Film render_raycast(const RenderScene& s, RenderSettings set, RenderStats& st) {
+  set.integrator = "raycast";
+  return render(s, set, st);
+}
+
 RenderScene empty_scene(int w, int h, Vec3f pos, Vec3f look, float fov, Vec3f sky) {
   RenderScene s;
   s.camera = {pos, look, {0, 1, 0}, fov, w, h};
@@ -42,7 +48,7 @@ float at(const std::vector<float>& v, const Film& f, int x, int y, int c = 0, in
 TEST(Raycast, BeerLambertThroughOneAndTwoOverlappingBoxes) {
   for (const auto& [sigma, depth] : {std::pair{0.05f, 4.0}, std::pair{0.3f, 4.0}, std::pair{0.3f, 10.0}, std::pair{1.2f, 2.5}}) {
     RenderScene s = empty_scene(33, 33, {0.5f, 0.5f, -20.0f}, {0.5f, 0.5f, 0.0f}, 5.0f, {1, 1, 1});
-    s.materials = {Material{.sigma_s = 0.0f, .sigma_a = sigma}};
+    s.materials = {Material{.sigma_s = Rgb(0.0f), .sigma_a = Rgb(sigma)}};
     s.volumes.push_back(medium_box({{-2, -2, 0}, {3, 3, depth}}, 0.5, 1.0, 0));
     s.geometry->commit();
     RenderStats st;
@@ -53,7 +59,7 @@ TEST(Raycast, BeerLambertThroughOneAndTwoOverlappingBoxes) {
   }
   // two overlapping boxes: z ∈ [0, 6] with σ = 0.2 and z ∈ [3, 9] with σ = 0.5, density 0.8
   RenderScene s = empty_scene(33, 33, {0.25f, 0.25f, -20.0f}, {0.25f, 0.25f, 0.0f}, 5.0f, {1, 1, 1});
-  s.materials = {Material{.sigma_a = 0.2f}, Material{.sigma_s = 0.0f, .sigma_a = 0.5f}};
+  s.materials = {Material{.sigma_a = Rgb(0.2f)}, Material{.sigma_s = Rgb(0.0f), .sigma_a = Rgb(0.5f)}};
   s.volumes.push_back(medium_box({{-2, -2, 0}, {3, 3, 6}}, 0.5, 0.8, 0));
   s.volumes.push_back(medium_box({{-1.7, -1.3, 3}, {2.2, 2.4, 9}}, 0.3, 0.8, 1));
   s.geometry->commit();
@@ -154,7 +160,7 @@ TEST(Raycast, IsoSurfaceWithinHalfAVoxelOfTheBakedSphere) {
     const Vec3d from = c + Vec3d(rr * std::cos(a), z, rr * std::sin(a)) * 20.0;
     const Vec3d to = c + Vec3d(std::sin(3.0 * n), std::cos(5.0 * n), std::sin(7.0 * n)) * 2.0;
     const Vec3f o(from), d(normalize(to - from));
-    const volume::SurfaceCrossing hit = v.march(o, d, 0.0f, 100.0f, nullptr, true);
+    const volume::SurfaceCrossing hit = v.march(o, d, 0.0f, 100.0f, nullptr, {.find_surface = true});
     ASSERT_TRUE(hit.hit()) << n;
     // analytic first intersection with the sphere
     const Vec3d oc = from - c, dd(d);
@@ -174,7 +180,7 @@ TEST(Raycast, SingleScatteringFromAThinSlabMatchesItsClosedForm) {
   for (const auto& [g, sigma_s, mu] : {std::tuple{0.0f, 0.05f, 1.0f}, std::tuple{0.6f, 0.08f, 0.8f}, std::tuple{-0.3f, 0.2f, 0.6f}}) {
     const float sigma_a = 0.01f, h = 4.0f;
     RenderScene s = empty_scene(21, 21, {0.0f, 30.0f, 0.0f}, {0.0f, 0.0f, 0.0001f}, 4.0f, {0, 0, 0});
-    s.materials = {Material{.sigma_s = sigma_s, .sigma_a = sigma_a, .g = g}};
+    s.materials = {Material{.sigma_s = Rgb(sigma_s), .sigma_a = Rgb(sigma_a), .g = g}};
     const Vec3f sun = normalize(Vec3f(std::sqrt(1 - mu * mu), mu, 0.0f));
     s.lights = {Light{.kind = Light::Kind::Sun, .direction = sun, .power = {3, 3, 3}}};
     s.volumes.push_back(medium_box({{-20, 0, -20}, {20, h, 20}}, 0.25, 1.0, 0));
@@ -191,7 +197,7 @@ TEST(Raycast, SingleScatteringFromAThinSlabMatchesItsClosedForm) {
 TEST(Raycast, CloudDarkensTheGroundByTheShadowRayTransmittance) {
   // a white ground under a sun at zenith; a cloud box over x > 0; the camera below the cloud
   RenderScene s = empty_scene(64, 32, {0, 4, -30}, {0, 0, 0}, 30.0f, {0, 0, 0});
-  s.materials = {Material{.color = {1, 1, 1}}, Material{.sigma_s = 0.1f, .sigma_a = 0.05f}};
+  s.materials = {Material{.color = {1, 1, 1}}, Material{.sigma_s = Rgb(0.1f), .sigma_a = Rgb(0.05f)}};
   s.lights = {Light{.kind = Light::Kind::Sun, .direction = {0, 1, 0}, .power = {1, 1, 1}}};
   s.geometry->add_plane({0, 0, 0}, {0, 1, 0}, 0);
   s.volumes.push_back(medium_box({{0, 10, -100}, {100, 16, 100}}, 1.0, 0.7, 1));
@@ -207,7 +213,7 @@ TEST(Raycast, CloudDarkensTheGroundByTheShadowRayTransmittance) {
 TEST(Raycast, SameSeedSameImageWithOneAndTwoThreads) {
   const auto make = [] {
     RenderScene s = empty_scene(48, 32, {0, 3, -12}, {0, 1, 0}, 50.0f, {0.3f, 0.5f, 0.9f});
-    s.materials = {Material{.color = {0.6f, 0.5f, 0.4f}, .ks = 0.3f}, Material{.sigma_s = 0.3f, .sigma_a = 0.02f, .g = 0.5f},
+    s.materials = {Material{.color = {0.6f, 0.5f, 0.4f}, .ks = 0.3f}, Material{.sigma_s = Rgb(0.3f), .sigma_a = Rgb(0.02f), .g = 0.5f},
                    Material{.kd = 0.2f, .kr = 0.7f}};
     s.lights = {Light{.direction = normalize(Vec3f(0.3f, 1, -0.2f)), .power = {3, 3, 3}}};
     s.geometry->add_plane({0, 0, 0}, {0, 1, 0}, 0);

@@ -38,17 +38,18 @@ int32_t MaterialTable::resolve(TomlReader& r, std::string_view key, const std::s
     m.builtin = true;
     if (name == "cloud") {
       m.color = Vec3d(1.0);
-      m.sigma_s = 0.05;
-      m.sigma_a = 0.0005;
+      m.sigma_s = Vec3d(0.05);
+      m.sigma_a = Vec3d(0.0005);
       m.phase_g = 0.85;
     } else if (name == "water") {
+      // a smooth dielectric (Fresnel gives its reflection) around a lake's absorbing,
+      // slightly turbid medium: red absorbed first, as in real water
       m.color = {0.02, 0.06, 0.08};
-      m.ks = 0.5;
-      m.kr = 0.3;
-      m.kt = 0.6;
+      m.kd = 0.0;
+      m.kt = 1.0;
       m.ior = 1.333;
-      m.sigma_a = 0.05;
-      m.sigma_s = 0.01;
+      m.sigma_a = {0.45, 0.07, 0.03};
+      m.sigma_s = Vec3d(0.02);
     } else if (name == "ground") {
       m.color = {0.25, 0.3, 0.18};
     } else {
@@ -86,8 +87,10 @@ void parse_camera(TomlReader r, CameraDesc& c) {
 void parse_render(TomlReader r, RenderDesc& d) {
   d.integrator = r.string("integrator", d.integrator, {"raycast", "volpath"});
   d.spp = int(r.integer("spp", d.spp, 1, 1 << 16));
+  d.time = r.number("time", d.time, 0.0, 1e7, "s");
   d.max_depth = int(r.integer("max_depth", d.max_depth, -1, 1024));
   if (d.max_depth == 0) r.fail("max_depth", "must be -1 (unlimited) or in [1, 1024], got 0");
+  d.filter = r.string("filter", d.filter, {"nearest", "trilinear"});
   r.finish();
 }
 
@@ -122,10 +125,15 @@ MaterialDesc parse_material(TomlReader r) {
   m.kr = r.number("kr", m.kr, 0.0, 1.0);
   m.kt = r.number("kt", m.kt, 0.0, 1.0);
   m.ior = r.number("ior", m.ior, 1.0, 4.0);
-  m.sigma_s = r.number("sigma_s", m.sigma_s, 0.0, 1e6, "1/m");
-  m.sigma_a = r.number("sigma_a", m.sigma_a, 0.0, 1e6, "1/m");
+  m.sigma_s = r.rgb("sigma_s", m.sigma_s, 0.0, 1e6, "1/m");
+  m.sigma_a = r.rgb("sigma_a", m.sigma_a, 0.0, 1e6, "1/m");
   m.phase_g = r.number_open("phase_g", m.phase_g, -1.0, 1.0);
   m.emission = r.vec3("emission", m.emission, 0.0, 1e9);
+  // the BSDF's lobes share the energy that reaches the surface
+  const double sum = m.kd + m.ks + m.kr + m.kt;
+  if (sum > 1.0 + 1e-9)
+    r.fail("", fmt::format("kd + ks + kr + kt must not exceed 1 (energy conservation), got {} + {} + {} + {} = {}{}", m.kd, m.ks, m.kr, m.kt,
+                           sum, r.has("kd") ? "" : " (kd defaults to 1: set it, e.g. kd = " + fmt::format("{}", std::max(0.0, 1.0 - m.ks - m.kr - m.kt)) + ")"));
   r.finish();
   return m;
 }

@@ -33,9 +33,11 @@ struct CameraDesc {
 };
 
 struct RenderDesc {
-  std::string integrator = "raycast";
+  std::string integrator = "raycast";  ///< "raycast" | "volpath"
   int spp = 4;
-  int max_depth = 8;  ///< Mitsuba's counting; −1 unlimited
+  double time = 0.0;                   ///< seconds of sampling (0 = no limit; spp is then the most)
+  int max_depth = 8;                   ///< Mitsuba's counting; −1 unlimited
+  std::string filter = "nearest";      ///< "nearest" | "trilinear": density between voxel centres
 };
 
 struct SkyDesc {
@@ -55,7 +57,8 @@ struct MaterialDesc {
   std::string name;
   Vec3d color{0.8};
   double kd = 1.0, ks = 0.0, shininess = 32.0, kr = 0.0, kt = 0.0, ior = 1.5;
-  double sigma_s = 0.0, sigma_a = 0.0, phase_g = 0.0;
+  Vec3d sigma_s{0.0}, sigma_a{0.0};  ///< per unit density, 1/m, per RGB channel
+  double phase_g = 0.0;
   Vec3d emission{0.0};
   bool builtin = false;  ///< added because a volume's default named it
 };

@@ -171,6 +171,17 @@ std::optional<Vec3d> TomlReader::opt_vec3(std::string_view key, double lo, doubl
 
 Vec3d TomlReader::vec3(std::string_view key, Vec3d def, double lo, double hi) { return opt_vec3(key, lo, hi).value_or(def); }
 
+Vec3d TomlReader::rgb(std::string_view key, Vec3d def, double lo, double hi, std::string_view unit) {
+  const toml::node* n = m_table ? m_table->get(key) : nullptr;
+  if (!n) return def;
+  if (n->is_array()) return *opt_vec3(key, lo, hi);
+  if (!n->is_number()) {
+    m_used.emplace(key);
+    type_error(key, *n, "a number or an array of three numbers (RGB)");
+  }
+  return Vec3d(number(key, def.x, lo, hi, unit));
+}
+
 Vec3d TomlReader::required_vec3(std::string_view key) {
   require(key, "an array of three numbers");
   return *opt_vec3(key);

@@ -45,6 +45,8 @@ class TomlReader {
   Vec3d vec3(std::string_view key, Vec3d def, double lo = -1e30, double hi = 1e30);
   std::optional<Vec3d> opt_vec3(std::string_view key, double lo = -1e30, double hi = 1e30);
   Vec3d required_vec3(std::string_view key);
+  /// @brief One number for every RGB channel, or an array of three, each in [lo, hi].
+  Vec3d rgb(std::string_view key, Vec3d def, double lo, double hi, std::string_view unit = {});
   /// @brief A [lo, hi] pair with lo ≤ hi, each in [min, max].
   std::pair<double, double> range(std::string_view key, std::pair<double, double> def, double min, double max);
   std::vector<double> numbers(std::string_view key, double lo, double hi);

@@ -1,6 +1,7 @@
-// `worldgen render`: bake the scene's volumes (no separate build step needed), make the
-// render scene (NanoVDB volumes, Embree objects, lights, camera, materials), run the
-// integrator and write the image (and AOVs) atomically.
+// `worldgen render`: a render job over a scene file — bake the scene's volumes (no separate
+// build step needed), make the render scene (NanoVDB volumes, Embree objects, lights,
+// camera, materials) within the memory budget, run the integrator progressively and write
+// the image (and AOVs) atomically, every few seconds while it refines and at the end.
 #pragma once
 
 #include <filesystem>
@@ -10,7 +11,8 @@
 #include <vector>
 
 #include <worldgen/core/progress.h>
-#include <worldgen/render/render.h>
+#include <worldgen/render/film.h>
+#include <worldgen/render/render_scene.h>
 #include <worldgen/scene/build.h>
 #include <worldgen/scene/scene.h>
 
@@ -20,24 +22,31 @@ struct RenderOptions {
   std::filesystem::path image;             ///< .png (sRGB) or .exr (linear)
   std::optional<std::string> integrator;   ///< overrides render.integrator
   std::optional<int> spp, width, height;   ///< override render.spp, camera.width/height
+  std::optional<double> time;              ///< overrides render.time: seconds of sampling
   std::optional<uint64_t> seed;            ///< overrides world.seed for the sampler
   std::vector<std::string> aovs;           ///< "depth", "transmittance": IMAGE_<aov>.exr
   int light_cache_cell = 0;                ///< voxels per light-cache cell (0 = automatic)
+  double checkpoint_seconds = 5.0;         ///< write the image so far this often (0 = only at the end)
   Progress progress;
   std::function<void(const std::string&)> log;
 };
 
 struct RenderReport {
   std::string scene, image, integrator;
-  int width = 0, height = 0, spp = 0;
+  int width = 0, height = 0, spp = 0;  ///< spp: samples per pixel reached
+  int spp_asked = 0;
+  double time_limit = 0;
   double seconds = 0, bake_seconds = 0, setup_seconds = 0;
   render::RenderStats stats;
   std::vector<std::string> files;
   std::string to_json() const;
-  uint64_t rays() const { return stats.camera_rays + stats.shadow_rays + stats.secondary_rays + stats.cache_rays; }
+  uint64_t rays() const { return stats.rays(); }
+  double rays_per_second() const { return stats.seconds > 0 ? double(rays()) / stats.seconds : 0.0; }
 };
 
-/// @brief Validates the options (exit-2 errors name the option), then renders.
+/// @brief Validates the options (exit-2 errors name the option), then renders. A render
+/// cancelled through the progress hook after its first pass still writes the image of the
+/// passes done and reports `stats.interrupted`.
 RenderReport render(const Scene& scene, const RenderOptions& options);
 
 /// @brief The render scene of a baked world: camera, sky, lights, materials, NanoVDB

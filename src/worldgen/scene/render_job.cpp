@@ -1,11 +1,13 @@
-#include <worldgen/scene/render.h>
+#include <worldgen/scene/render_job.h>
 
 #include <chrono>
+#include <cmath>
 
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
 #include <worldgen/io/image_io.h>
 #include <worldgen/io/mesh_io.h>
+#include <worldgen/render/integrator.h>
 
 namespace wg::scene {
 
@@ -28,8 +30,8 @@ render::Material to_render(const MaterialDesc& m) {
   r.kr = float(m.kr);
   r.kt = float(m.kt);
   r.ior = float(m.ior);
-  r.sigma_s = float(m.sigma_s);
-  r.sigma_a = float(m.sigma_a);
+  r.sigma_s = f3(m.sigma_s);
+  r.sigma_a = f3(m.sigma_a);
   r.g = float(m.phase_g);
   r.emission = f3(m.emission);
   return r;
@@ -40,20 +42,23 @@ render::Material to_render(const MaterialDesc& m) {
 std::string RenderReport::to_json() const {
   return fmt::format(
       "{{\n  \"scene\": \"{}\",\n  \"image\": \"{}\",\n  \"integrator\": \"{}\",\n  \"width\": {},\n  \"height\": {},\n"
-      "  \"spp\": {},\n  \"seconds\": {:.3f},\n  \"bake_seconds\": {:.3f},\n  \"setup_seconds\": {:.3f},\n"
-      "  \"render_seconds\": {:.3f},\n  \"light_cache_seconds\": {:.3f},\n  \"rays\": {},\n  \"camera_rays\": {},\n"
-      "  \"shadow_rays\": {},\n  \"secondary_rays\": {},\n  \"light_cache_rays\": {},\n"
-      "  \"volume_march_seconds\": {:.3f},\n  \"geometry_seconds\": {:.3f}\n}}\n",
-      scene, image, integrator, width, height, spp, seconds, bake_seconds, setup_seconds, stats.seconds, stats.cache_seconds,
-      rays(), stats.camera_rays, stats.shadow_rays, stats.secondary_rays, stats.cache_rays, stats.volume_seconds,
-      stats.geometry_seconds);
+      "  \"spp\": {},\n  \"spp_asked\": {},\n  \"time_limit\": {:.3f},\n  \"interrupted\": {},\n  \"passes\": {},\n"
+      "  \"seconds\": {:.3f},\n  \"bake_seconds\": {:.3f},\n  \"setup_seconds\": {:.3f},\n"
+      "  \"render_seconds\": {:.3f},\n  \"light_cache_seconds\": {:.3f},\n  \"rays\": {},\n  \"rays_per_second\": {:.0f},\n"
+      "  \"camera_rays\": {},\n  \"shadow_rays\": {},\n  \"secondary_rays\": {},\n  \"light_cache_rays\": {},\n"
+      "  \"volume_march_seconds\": {:.3f},\n  \"geometry_seconds\": {:.3f},\n  \"scatter_events\": {},\n  \"surface_events\": {},\n"
+      "  \"tracking_steps\": {},\n  \"null_collisions\": {},\n  \"majorant_segments\": {},\n  \"render_memory_bytes\": {}\n}}\n",
+      scene, image, integrator, width, height, spp, spp_asked, time_limit, stats.interrupted ? "true" : "false", stats.passes, seconds,
+      bake_seconds, setup_seconds, stats.seconds, stats.cache_seconds, rays(), rays_per_second(), stats.camera_rays, stats.shadow_rays,
+      stats.secondary_rays, stats.cache_rays, stats.volume_seconds, stats.geometry_seconds, stats.scatter_events, stats.surface_events,
+      stats.tracking_steps, stats.null_collisions, stats.majorant_segments, stats.memory_bytes);
 }
 
 render::RenderScene make_render_scene(const Scene& scene, const World& world) {
   render::RenderScene rs;
   const auto& c = scene.camera;
   rs.camera = {f3(c.position), f3(c.look_at), f3(c.up), float(c.fov), c.width, c.height};
-  rs.sky = {f3(scene.sky.zenith), f3(scene.sky.horizon)};
+  rs.sky = render::Sky(f3(scene.sky.zenith), f3(scene.sky.horizon));
   for (const auto& l : scene.lights) {
     render::Light r;
     if (l.kind == "sun") {
@@ -105,9 +110,11 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
   const std::string integrator = opt.integrator.value_or(scene.render.integrator);
   if (integrator != "raycast" && integrator != "volpath")
     throw InputError(fmt::format("--integrator: must be \"raycast\" or \"volpath\", got \"{}\"", integrator));
-  if (integrator == "volpath")
-    throw InputError(fmt::format("{}: render.integrator: \"volpath\" (multiple scattering) is not in this build yet; use \"raycast\"", file));
-  const int spp = opt.spp.value_or(scene.render.spp);
+  const double time_limit = opt.time.value_or(scene.render.time);
+  if (!(time_limit >= 0.0 && time_limit <= 1e7))
+    throw InputError(fmt::format("--time: must be a number of seconds in [0, 1e7] (0 = no limit), got {}", time_limit));
+  // with a time limit and no sample count asked, the time decides
+  const int spp = opt.spp.value_or(time_limit > 0 && !opt.spp ? 65536 : scene.render.spp);
   if (spp < 1 || spp > 65536) throw InputError(fmt::format("--spp: must be in [1, 65536], got {}", spp));
   for (auto [name, v] : {std::pair{"--width", opt.width}, std::pair{"--height", opt.height}})
     if (v && (*v < 1 || *v > 16384)) throw InputError(fmt::format("{}: must be in [1, 16384], got {}", name, *v));
@@ -116,20 +123,32 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
   if (scene.lights.empty() && scene.sky.zenith == Vec3d(0.0) && scene.sky.horizon == Vec3d(0.0) && opt.log)
     opt.log("warning: the scene has no light and a black sky: the image will be black");
 
-  // the film (RGB + AOVs, float) against the memory budget
-  const double w = opt.width.value_or(scene.camera.width), h = opt.height.value_or(scene.camera.height);
-  const double film_mib = w * h * (3.0 + double(opt.aovs.size())) * 4.0 / (1024.0 * 1024.0);
-  if (film_mib > double(scene.world.memory_budget_mib) / 2)
-    throw BudgetError(fmt::format("{}: camera.width × camera.height: a {} × {} film needs {:.0f} MiB, above half of "
-                                  "world.memory_budget_mib ({} MiB)", file, w, h, film_mib, scene.world.memory_budget_mib));
+  // the film against the memory budget before anything is baked
+  const bool aov_depth = std::find(opt.aovs.begin(), opt.aovs.end(), "depth") != opt.aovs.end();
+  const bool aov_trans = std::find(opt.aovs.begin(), opt.aovs.end(), "transmittance") != opt.aovs.end();
+  const int w = opt.width.value_or(scene.camera.width), h = opt.height.value_or(scene.camera.height);
+  const uint64_t budget = scene.world.memory_budget_mib * 1024 * 1024;
+  const std::string budget_label = fmt::format("{}: world.memory_budget_mib ({} MiB)", file, scene.world.memory_budget_mib);
+  if (render::film_bytes(w, h, aov_depth, aov_trans) > budget)
+    throw BudgetError(fmt::format("{}: camera.width × camera.height: a {} × {} film needs {:.0f} MiB, above world.memory_budget_mib ({} MiB)",
+                                  file, w, h, double(render::film_bytes(w, h, aov_depth, aov_trans)) / 1048576.0,
+                                  scene.world.memory_budget_mib));
 
   RenderReport rep;
   rep.scene = file;
   rep.image = opt.image.string();
   rep.integrator = integrator;
+  rep.spp_asked = spp;
+  rep.time_limit = time_limit;
   const World world = bake_world(scene, opt.progress);
   rep.bake_seconds = since(t0);
 
+  // the baked grids and their NanoVDB copies against the budget, before converting
+  uint64_t used = 0;
+  for (const auto& v : world.volumes) used += v->stats().memory_bytes + volume::RenderVolume::estimate_bytes(*v);
+  if (used > budget)
+    throw BudgetError(fmt::format("{}: the baked volumes and their render copies need {:.1f} MiB, above the budget", budget_label,
+                                  double(used) / 1048576.0));
   const auto t1 = std::chrono::steady_clock::now();
   render::RenderScene rs = make_render_scene(scene, world);
   if (opt.width) rs.camera.width = *opt.width;
@@ -137,31 +156,47 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
   rep.setup_seconds = since(t1);
   rep.width = rs.camera.width;
   rep.height = rs.camera.height;
-  rep.spp = spp;
 
   render::RenderSettings set;
+  set.integrator = integrator;
   set.spp = spp;
+  set.time_limit = time_limit;
   set.max_depth = scene.render.max_depth;
   set.seed = opt.seed.value_or(scene.world.seed);
-  set.aov_depth = std::find(opt.aovs.begin(), opt.aovs.end(), "depth") != opt.aovs.end();
-  set.aov_transmittance = std::find(opt.aovs.begin(), opt.aovs.end(), "transmittance") != opt.aovs.end();
+  set.aov_depth = aov_depth;
+  set.aov_transmittance = aov_trans;
+  set.filter = scene.render.filter == "trilinear" ? render::VolumeFilter::Trilinear : render::VolumeFilter::Nearest;
+  set.memory_budget = budget;
+  set.memory_used = used;
+  set.budget_label = budget_label;
   set.light_cache_cell = opt.light_cache_cell;
   set.progress = opt.progress;
-  const render::Film film = render::render_raycast(rs, set, rep.stats);
 
-  // write every output to its temporary, then move them all into place
-  std::vector<std::unique_ptr<AtomicFile>> outs;
-  const auto stage = [&](const fs::path& p) {
-    outs.push_back(std::make_unique<AtomicFile>(p));
-    rep.files.push_back(p.string());
-    return outs.back()->temp_path();
-  };
-  io::write_image(stage(opt.image), film.width, film.height, 3, film.rgb);
   const fs::path stem = opt.image.parent_path() / opt.image.stem();
-  if (set.aov_depth) io::write_image(stage(stem.string() + "_depth.exr"), film.width, film.height, 1, film.depth);
-  if (set.aov_transmittance)
-    io::write_image(stage(stem.string() + "_transmittance.exr"), film.width, film.height, 1, film.transmittance);
-  for (auto& o : outs) o->commit();
+  // write every output to its temporary, then move them all into place
+  const auto write_all = [&](const render::Film& film, bool final_write) {
+    std::vector<std::unique_ptr<AtomicFile>> outs;
+    std::vector<std::string> names;
+    const auto stage = [&](const fs::path& p) {
+      outs.push_back(std::make_unique<AtomicFile>(p));
+      names.push_back(p.string());
+      return outs.back()->temp_path();
+    };
+    io::write_image(stage(opt.image), film.width, film.height, 3, film.rgb);
+    if (set.aov_depth) io::write_image(stage(stem.string() + "_depth.exr"), film.width, film.height, 1, film.depth);
+    if (set.aov_transmittance)
+      io::write_image(stage(stem.string() + "_transmittance.exr"), film.width, film.height, 1, film.transmittance);
+    for (auto& o : outs) o->commit();
+    if (final_write) rep.files = names;
+  };
+  set.checkpoint_seconds = opt.checkpoint_seconds;
+  set.checkpoint = [&](const render::Film& film) {
+    write_all(film, false);
+    if (opt.log) opt.log(fmt::format("{}: {} spp so far ({:.1f} s)", opt.image.string(), film.spp, since(t0)));
+  };
+  const render::Film film = render::render(rs, set, rep.stats);
+  rep.spp = film.spp;
+  write_all(film, true);
   rep.seconds = since(t0);
   return rep;
 }

@@ -1,0 +1,148 @@
+// Participating media for unbiased tracking (SPEC.md §6a; pbrt-v4 `SampleT_maj`): the cloud
+// voxels of every volume (density × material coefficients, nearest or trilinear) and, while
+// a path is inside water, the water material's homogeneous medium. Majorants live apart from
+// the density storage — a coarse grid per volume (volume/majorant.h) walked by a DDA — and
+// overlapping volumes add along the ray. One tracking routine with a callback serves free
+// flight (delta tracking) and transmittance (ratio tracking) alike.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <worldgen/render/budget.h>
+#include <worldgen/render/color.h>
+#include <worldgen/render/film.h>
+#include <worldgen/render/render_scene.h>
+#include <worldgen/render/sampler.h>
+#include <worldgen/volume/majorant.h>
+#include <worldgen/volume/render_volume.h>
+
+namespace wg::render {
+
+/// @brief A material's medium per unit density.
+struct MediumCoefficients {
+  Rgb sigma_a, sigma_s;
+  Rgb emission;           ///< σ_a·L_e
+  float g = 0;
+  float sigma_max = 0;    ///< max channel of σ_t: the majorant per unit density
+};
+
+/// @brief What the media hold at one point: summed coefficients and the phase mixture.
+struct MediumPoint {
+  static constexpr int kMaxParts = 4;
+  Rgb sigma_a, sigma_s, emission;
+  int parts = 0;
+  float g[kMaxParts] = {};
+  float weight[kMaxParts] = {};  ///< σ_s of each part (hero-independent: the channel mean)
+  Rgb sigma_t() const { return sigma_a + sigma_s; }
+  /// @brief The mixture's phase value at cos θ.
+  float phase(float cos_theta) const;
+  /// @brief Picks one part in proportion to its weight (for sampling the mixture).
+  float pick_g(float u) const;
+};
+
+/// @brief The scene's media, shared by every thread: coefficients and majorant grids.
+class Media {
+ public:
+  /// @brief Builds each cloud volume's majorant grid (8-voxel cells, at most 4 M cells),
+  /// charging `budget` first.
+  Media(const RenderScene& scene, volume::Filter filter, MemoryBudget& budget);
+  const RenderScene& scene() const { return m_scene; }
+  volume::Filter filter() const { return m_filter; }
+  const MediumCoefficients& coefficients(int32_t material) const { return m_coeffs[size_t(material)]; }
+  /// @brief Volumes with cloud media (indices into scene().volumes) and their majorants.
+  const std::vector<uint32_t>& cloud_volumes() const { return m_cloud_volumes; }
+  const volume::MajorantGrid& majorants(size_t i) const { return m_majorants[i]; }
+  bool chromatic() const { return m_chromatic; }
+  bool empty() const { return m_cloud_volumes.empty(); }
+
+ private:
+  const RenderScene& m_scene;
+  volume::Filter m_filter;
+  std::vector<MediumCoefficients> m_coeffs;
+  std::vector<uint32_t> m_cloud_volumes;
+  std::vector<volume::MajorantGrid> m_majorants;
+  bool m_chromatic = false;
+};
+
+struct TrackingCounters {
+  uint64_t steps = 0, segments = 0;
+};
+
+/// @brief Per-thread access to the media: density readers and the tracking routine.
+class MediaTracker {
+ public:
+  explicit MediaTracker(const Media& media);
+
+  /// @brief Samples tentative collisions along o + t·d, t ∈ [0, tmax), against the summed
+  /// majorant σ̄ of every medium there (`water` ≥ 0: also that material's homogeneous medium):
+  /// free-flight distances −ln(1 − u)/σ̄ within each piecewise-constant majorant segment.
+  /// Calls `collide(t, p, σ̄)` at each; it returns false to stop. Returns true when the ray
+  /// reached tmax (no stop). Because the majorant is one value for all channels, T_maj
+  /// cancels out of every estimator and is not passed.
+  template <typename Collide>
+  bool track(const Vec3f& o, const Vec3f& d, float tmax, int32_t water, Sampler& sampler, Collide&& collide);
+
+  /// @brief The media at world point p (on a ray being tracked).
+  MediumPoint at(const Vec3f& p, int32_t water) const;
+  /// @brief Whether any medium lies along the ray (a majorant or water).
+  bool any(const Vec3f& o, const Vec3f& d, float tmax, int32_t water) const;
+
+  TrackingCounters counters;
+
+ private:
+  // one majorant source per volume crossed, and water; merged into one segment stream
+  struct Source {
+    volume::MajorantDda dda;
+    float t0 = 0, t1 = 0, sigma = 0;
+    bool live = false;
+    bool advance() {
+      live = dda.next(t0, t1, sigma);
+      return live;
+    }
+  };
+  void start(const Vec3f& o, const Vec3f& d, float tmax);
+  bool next_segment(float& t0, float& t1, float& sigma);
+
+  const Media& m_media;
+  std::vector<volume::RenderVolume::Reader> m_readers;  // per cloud volume
+  std::vector<Source> m_sources;                       // per cloud volume
+  float m_t = 0;
+};
+
+template <typename Collide>
+bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t water, Sampler& sampler, Collide&& collide) {
+  const float sigma_w = water >= 0 ? m_media.coefficients(water).sigma_max : 0.0f;
+  start(o, d, tmax);
+  float t0, t1, sigma;
+  // water is homogeneous over the whole ray: one segment from 0 to tmax beside the grids
+  bool grids = next_segment(t0, t1, sigma);
+  float t = 0.0f;
+  while (true) {
+    float seg_end, seg_sigma;
+    if (grids && t0 <= t) {
+      seg_end = t1;
+      seg_sigma = sigma + sigma_w;
+    } else {
+      seg_end = grids ? t0 : tmax;  // a gap in the grids (or none left): water alone
+      seg_sigma = sigma_w;
+    }
+    seg_end = std::min(seg_end, tmax);
+    if (seg_sigma > 0.0f) {
+      while (true) {
+        const float dt = -std::log1p(-sampler.get1d()) / seg_sigma;
+        if (t + dt >= seg_end) break;
+        t += dt;
+        ++counters.steps;
+        if (!collide(t, o + d * t, seg_sigma)) return false;
+      }
+    }
+    t = seg_end;
+    if (t >= tmax) return true;
+    if (grids && t >= t1) grids = next_segment(t0, t1, sigma);
+    if (!grids && sigma_w <= 0.0f) return true;
+  }
+}
+
+}  // namespace wg::render
