@@ -111,7 +111,9 @@ LightCache::Grid LightCache::build(const RenderScene& scene, const volume::Rende
   const auto& l = vol.lattice();
   g.cell = float(l.voxel * r);
   g.inv_cell = 1.0f / g.cell;
-  g.origin = Vec3f(l.origin) + Vec3f(0.5f * g.cell);
+  // samples on voxel corners (every r-th): the faces of piecewise-constant media lie on
+  // them, so the blend between two samples never straddles a medium's edge inside a cell
+  g.origin = Vec3f(l.origin);
   g.dims = {(l.dims.x + r - 1) / r + 1, (l.dims.y + r - 1) / r + 1, (l.dims.z + r - 1) / r + 1};
   g.layers = int(dirs.size() + lights.size());
   g.channels = channels;
@@ -168,7 +170,7 @@ LightCache::Grid LightCache::build(const RenderScene& scene, const volume::Rende
 LightCache::LightCache(const RenderScene& scene, const std::vector<Vec3f>& sigma_t, const std::vector<float>& g_values,
                        const Options& opt, MemoryBudget& budget, RenderStats& stats, const Progress& progress)
     : m_lights(scene.lights.size()) {
-  constexpr uint64_t kSunTarget = 400000, kSkyTarget = 8000, kMaxCells = uint64_t(16) << 20;
+  constexpr uint64_t kSunTarget = 400000, kSkyTarget = 40000, kMaxCells = uint64_t(16) << 20;
   if (opt.sky_directions > 0 && !scene.sky.black()) m_quadrature = SkyQuadrature(scene.sky, opt.sky_directions, g_values);
   std::vector<Vec3f> sky_dirs;
   for (size_t k = 0; k < m_quadrature.size(); ++k) sky_dirs.push_back(m_quadrature.direction(k));
@@ -199,7 +201,7 @@ LightCache::LightCache(const RenderScene& scene, const std::vector<Vec3f>& sigma
       while (!fits(r)) ++r;
     m_sun.push_back(lights.empty() ? Grid{} : build(scene, *vol, sigma_t, r, {}, lights, channels, budget, stats, mopt));
     // sky: coarser, since it is a weighted mean over directions
-    int rs = std::max(r, int(std::lround(std::cbrt(media / double(kSkyTarget)))));
+    int rs = std::max(r, int(std::ceil(std::cbrt(media / double(kSkyTarget)))));
     while (!fits(rs)) ++rs;
     m_sky.push_back(sky_dirs.empty() ? Grid{} : build(scene, *vol, sigma_t, rs, sky_dirs, {}, channels, budget, stats, mopt));
   }
@@ -232,17 +234,17 @@ Rgb LightCache::sun(size_t volume, size_t light, const Vec3f& p) const {
   const Grid& g = m_sun[volume];
   Corners c;
   if (!corners(g, p, c)) return Rgb(1.0f);
-  Rgb T{};
+  Rgb v[8];
   const size_t per = size_t(g.layers) * size_t(g.channels);
   for (int a = 0; a < 8; ++a) {
     if (c.idx[a] == size_t(-1)) {
-      T += Rgb(c.w[a]);
+      v[a] = Rgb(1.0f);
       continue;
     }
     const float* t = g.t.data() + c.idx[a] * per + light * size_t(g.channels);
-    T += (g.channels == 1 ? Rgb(t[0]) : Rgb(t[0], t[1], t[2])) * c.w[a];
+    v[a] = g.channels == 1 ? Rgb(t[0]) : Rgb(t[0], t[1], t[2]);
   }
-  return T;
+  return blend_transmittance(v, c.w);
 }
 
 bool LightCache::sky_corners(size_t volume, const Vec3f& p, SkyCorners& out) const {

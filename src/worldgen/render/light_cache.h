@@ -1,7 +1,8 @@
 // Light transmittance caches for `raycast`'s single scattering (internal to render/): per
 // medium volume, the transmittance — through every volume and the geometry — toward each
-// light and toward each direction of a sky quadrature, at the centres of coarse cells around
-// the media, read back trilinearly (a deep shadow map in volume form). It replaces a shadow
+// light and toward each direction of a sky quadrature, at the corners of coarse cells (every
+// r-th voxel corner) around the media, read back by trilinear interpolation of the optical
+// depth (a deep shadow map in volume form). It replaces a shadow
 // ray per voxel step by one per cell and direction.
 //
 // Sky quadrature: K directions c_k (a Fibonacci sphere) each standing for a cap of solid
@@ -29,6 +30,25 @@ namespace wg::render {
 /// solid blocks (iso-surfaces found as camera rays find them), else exp(−Σ optical depths).
 Rgb transmittance(const RenderScene& scene, const std::vector<Vec3f>& sigma_t, const volume::MarchOptions& options, const Vec3f& p,
                   const Vec3f& dir, float tmax);
+
+/// @brief Interpolates transmittances known at 8 cell corners with weights w: geometrically
+/// (exp of the blended optical depths, exact for the exponential fall-off inside a medium,
+/// where blending T itself overestimates between cells) unless a corner is (nearly) black —
+/// a hard shadow of geometry or rock, blended linearly so it does not spread.
+inline Rgb blend_transmittance(const Rgb* v, const float* w) {
+  float lo = 1.0f;
+  for (int a = 0; a < 8; ++a)
+    if (w[a] > 0.0f) lo = std::min(lo, min_channel(v[a]));
+  Rgb r{};
+  if (lo < 1e-4f) {
+    for (int a = 0; a < 8; ++a)
+      if (w[a] > 0.0f) r += v[a] * w[a];
+    return r;
+  }
+  for (int a = 0; a < 8; ++a)
+    if (w[a] > 0.0f) r += Rgb(std::log(v[a].x), std::log(v[a].y), std::log(v[a].z)) * w[a];
+  return exp(r);
+}
 
 class SkyQuadrature {
  public:
@@ -82,7 +102,7 @@ class LightCache {
 
  private:
   struct Grid {
-    Vec3f origin;  // world position of cell (0, 0, 0)'s centre
+    Vec3f origin;  // world position of sample (0, 0, 0): the lattice's min corner
     float inv_cell = 1, cell = 1;
     Vec3i dims;
     int layers = 0, channels = 1;  // per stored cell: layers × channels floats

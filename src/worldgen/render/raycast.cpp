@@ -133,7 +133,7 @@ Rgb RaycastWorker::sky_light(uint32_t volume, int32_t material, const Vec3f& d, 
   LightCache::SkyCorners c;
   if (!m_in.cache->sky_corners(volume, x, c)) return {};
   const Rgb* w = nullptr;
-  Rgb L{};
+  Rgb v[8];
   for (int a = 0; a < 8; ++a) {
     if (c.w[a] <= 0.0f) continue;
     const uint32_t h = (uint32_t(c.slot[a]) * 2654435761u ^ volume * 40503u ^ uint32_t(material) * 9973u) & 255u;
@@ -142,9 +142,10 @@ Rgb RaycastWorker::sky_light(uint32_t volume, int32_t material, const Vec3f& d, 
       if (!w) w = sky_weights(material, d);
       e = {m_ray_id, volume, material, c.slot[a], m_in.cache->sky_cell(volume, c.slot[a], w)};
     }
-    L += e.value * c.w[a];
+    v[a] = e.value;
   }
-  return L;
+  // the weighed cells are sums of transmittances: blended like them
+  return blend_transmittance(v, c.w);
 }
 
 Rgb RaycastWorker::trace(const Vec3f& o, const Vec3f& d, int depth, float tmin, bool inside_water, Sampler& sampler) {

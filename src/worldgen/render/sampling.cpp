@@ -32,7 +32,10 @@ float Distribution1D::sample(float u, float& pdf, size_t& bin) const {
   const float width = m_cdf[bin + 1] - m_cdf[bin];
   const float du = width > 0.0f ? (u - m_cdf[bin]) / width : 0.5f;
   pdf = m_func[bin] / m_integral;
-  return std::min((float(bin) + std::clamp(du, 0.0f, 1.0f)) / float(n), std::nextafter(1.0f, 0.0f));
+  // in double, then kept inside the bin: (bin + du)/n in float can round onto the next bin's edge
+  const float x = float((double(bin) + double(std::clamp(du, 0.0f, 1.0f))) / double(n));
+  const float hi = std::nextafter(float(double(bin + 1) / double(n)), 0.0f);
+  return std::clamp(x, float(double(bin) / double(n)), hi);
 }
 
 float Distribution1D::pdf(float x) const {

@@ -44,7 +44,9 @@ Rgb Sky::sample(float u1, float u2, Vec3f& d, float& pdf) const {
   float u, v, puv;
   m_dist.sample(u1, u2, u, v, puv);
   d = direction_of(u, v);
-  pdf = puv * kInv4PiF;
+  // the pdf of the bin d maps back to: on a bin's edge, round-off may move d into the next
+  // one, and MIS needs sample() and pdf() to agree exactly
+  pdf = this->pdf(d);
   return radiance(d);
 }
 

@@ -50,8 +50,9 @@ struct MarchOptions {
   bool find_surface = false;  ///< stop at the first iso-surface crossing
   bool inside_water = false;  ///< the ray starts in water: report leaving the water field, not entering it
   Filter filter = Filter::Nearest;
-  /// optical_depth() only: a voxel of a solid type at density ≥ 0.5 blocks, without finding
-  /// the iso-surface (light caches, whose cells average over a few voxels anyway)
+  /// optical_depth() only: one lookup per voxel — nearest densities, and a voxel of a solid
+  /// type at density ≥ 0.5 blocks without finding the iso-surface (light caches, whose
+  /// samples are blended over a few voxels anyway)
   bool coarse_blocking = false;
 };
 
