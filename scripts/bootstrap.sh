@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package World Generator's build, tests and benchmarks need, and a
-# Python virtual environment (.venv, seeing the system's pyopenvdb and GDAL bindings) for the
-# end-to-end tests. `--with-blender` adds Blender, the real client the slow tests import our
-# files into. Idempotent: re-running installs nothing new. Run as root.
+# Python virtual environment (.venv, seeing the system's pyopenvdb, GDAL and OpenImageIO
+# bindings) for the end-to-end tests. `--with-blender` adds Blender, the real client the slow
+# tests import our files into; `--with-mitsuba` adds Mitsuba 3 (PyPI) and libLLVM 19 for its
+# JIT variant, the reference renderer the tests compare our images with. Idempotent:
+# re-running installs nothing new. Run as root.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -11,9 +13,16 @@ packages=(
   libopenvdb-dev libnanovdb-dev libboost-dev libboost-iostreams-dev libembree-dev libtbb-dev
   libopenimageio-dev libgdal-dev libtomlplusplus-dev libcli11-dev libfmt-dev libhwy-dev
   libgtest-dev libbenchmark-dev libnoise-dev
-  python3 python3-venv python3-pytest python3-numpy python3-openvdb python3-gdal
+  python3 python3-venv python3-pytest python3-numpy python3-openvdb python3-gdal python3-openimageio
 )
-[ "${1:-}" = "--with-blender" ] && packages+=(blender)
+with_mitsuba=0
+for arg in "$@"; do
+  case "$arg" in
+    --with-blender) packages+=(blender) ;;
+    --with-mitsuba) packages+=(libllvm19); with_mitsuba=1 ;;
+    *) echo "bootstrap: unknown option $arg" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -29,4 +38,7 @@ fi
 if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import trimesh, pytest" 2>/dev/null; then
   /usr/bin/python3 -m venv --system-site-packages .venv
   .venv/bin/python -m pip install --quiet --disable-pip-version-check "trimesh>=4,<5"
+fi
+if [ "$with_mitsuba" = 1 ] && ! .venv/bin/python -c "import mitsuba" 2>/dev/null; then
+  .venv/bin/python -m pip install --quiet --disable-pip-version-check "mitsuba==3.9.1"
 fi

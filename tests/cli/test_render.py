@@ -147,6 +147,14 @@ BAD = [
     ("unknown integrator", SCENE, ["--integrator", "pathtracer"], "--integrator"),
     ("film above the budget", "[world]\nmemory_budget_mib = 16\n" + SCENE, ["--width", "4000", "--height", "4000"], "camera.width"),
     ("negative max_depth", SCENE + "[render]\nmax_depth = -2\n", [], "render.max_depth"),
+    ("negative time", SCENE, ["--time", "-3"], "--time"),
+    ("time not a number", SCENE, ["--time", "soon"], "--time"),
+    ("spp above the range", SCENE, ["--spp", "70000"], "--spp"),
+    ("unknown render filter", SCENE + '[render]\nfilter = "cubic"\n', [], "render.filter"),
+    ("energy above one", SCENE.replace('color = [0.5, 0.5, 0.5]', 'color = [0.5, 0.5, 0.5]\nks = 0.3'), [], "kd + ks + kr + kt"),
+    ("energy above one, mirror", SCENE.replace('color = [0.5, 0.5, 0.5]', 'color = [0.5, 0.5, 0.5]\nkd = 0.5\nkr = 0.4\nkt = 0.2'), [], "material[0]"),
+    ("sigma not rgb", SCENE.replace('color = [0.5, 0.5, 0.5]', 'color = [0.5, 0.5, 0.5]\nsigma_s = [0.1, 0.2]'), [], "material[0].sigma_s"),
+    ("negative sigma channel", SCENE.replace('color = [0.5, 0.5, 0.5]', 'color = [0.5, 0.5, 0.5]\nsigma_a = [0.1, -0.2, 0.0]'), [], "material[0].sigma_a[1]"),
 ]
 
 
@@ -201,3 +209,60 @@ def test_cumulus_render_matches_its_reference(tmp_path):
         "--spp", "2", check=True)
     mean, p99 = image_error(read_png(tmp_path / "c.png"), read_png(ROOT / "tests" / "cli" / "data" / "cumulus_64x36.png"))
     assert mean <= 1.0 and p99 <= 6.0, f"mean {mean:.2f}, 99th percentile {p99:.1f} levels"
+
+
+def test_volpath_same_image_with_one_and_two_threads(tmp_path):
+    """Per-(pixel, sample) random streams: the image's bytes do not depend on the thread count."""
+    import OpenImageIO as oiio
+    scene = ROOT / "scenes" / "cumulus_study.toml"
+    for t in (1, 2):
+        for ext in ("png", "exr"):
+            run("render", scene, "-o", tmp_path / f"t{t}.{ext}", "--integrator", "volpath", "--width", "48", "--height", "27",
+                "--spp", "4", "--threads", t, check=True)
+    assert (tmp_path / "t1.png").read_bytes() == (tmp_path / "t2.png").read_bytes()
+    # EXR headers carry the time of writing: compare the linear pixels bit for bit
+    a, b = (oiio.ImageBuf(str(tmp_path / f"t{t}.exr")).get_pixels(oiio.FLOAT).tobytes() for t in (1, 2))
+    assert a == b
+    run("render", scene, "-o", tmp_path / "s.exr", "--integrator", "volpath", "--width", "48", "--height", "27",
+        "--spp", "4", "--seed", "9", check=True)
+    assert oiio.ImageBuf(str(tmp_path / "s.exr")).get_pixels(oiio.FLOAT).tobytes() != a, "the seed drives the sampler"
+
+
+def test_time_limit_renders_progressively_and_reports_the_samples_reached(tmp_path):
+    image, report = tmp_path / "t.png", tmp_path / "r.json"
+    proc = run("render", ROOT / "scenes" / "cumulus_study.toml", "-o", image, "--integrator", "volpath", "--width", "64",
+               "--height", "36", "--time", "2", "--report", report, check=True)
+    rep = json.loads(report.read_text())
+    assert rep["time_limit"] == 2.0 and rep["spp"] >= 1 and rep["passes"] >= 1
+    assert rep["render_seconds"] - rep["light_cache_seconds"] < 2.0 + 1.5, "stops near the limit"
+    last = proc.stdout.strip().splitlines()[-1]
+    assert f"{rep['spp']} spp" in last and "rays/s" in last and " s" in last
+    assert image.exists()
+    # with --spp as well, whichever comes first: 3 samples come long before 60 s
+    run("render", ROOT / "scenes" / "cumulus_study.toml", "-o", image, "--width", "32", "--height", "18", "--time", "60",
+        "--spp", "3", "--report", report, check=True)
+    assert json.loads(report.read_text())["spp"] == 3
+
+
+def test_interrupted_render_writes_the_image_so_far(tmp_path):
+    """Ctrl-C (SIGINT) after the first passes: the image of the completed passes is written
+    atomically, the last line says so, the exit status is 1."""
+    import signal
+    import subprocess
+    import time
+    from conftest import WORLDGEN
+    image = tmp_path / "i.exr"
+    proc = subprocess.Popen([str(WORLDGEN), "render", str(ROOT / "scenes" / "cumulus_study.toml"), "-o", str(image),
+                             "--integrator", "volpath", "--width", "96", "--height", "54", "--spp", "65536",
+                             "--report", str(tmp_path / "r.json")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(6.0)  # the bake and a few passes
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert image.exists() and image.read_bytes()[:4] == b"\x76\x2f\x31\x01"
+    last = out.strip().splitlines()[-1]
+    assert last.startswith("interrupted: wrote") and "of 65536" in last
+    rep = json.loads((tmp_path / "r.json").read_text())
+    assert rep["interrupted"] is True and 1 <= rep["spp"] < 65536
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".") or "tmp" in p.name], "no temporary left behind"

@@ -62,10 +62,27 @@ import threading
 
 import numpy as np
 
-LLVM_19 = "/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1"
-if "DRJIT_LIBLLVM_PATH" not in os.environ and os.path.exists(LLVM_19):
+
+
+def _find_libllvm19() -> str | None:
+    """The dynamic linker's libLLVM 19 (Debian's libllvm19), as `ldconfig -p` lists it."""
+    import subprocess
+    try:
+        listing = subprocess.run(["ldconfig", "-p"], capture_output=True, text=True, timeout=10).stdout
+    except (OSError, subprocess.SubprocessError):
+        return None
+    for line in listing.splitlines():
+        name, _, path = line.strip().partition(" => ")
+        if name.startswith("libLLVM.so.19") or name.startswith("libLLVM-19.so"):
+            return path.strip()
+    return None
+
+
+if "DRJIT_LIBLLVM_PATH" not in os.environ:
     # drjit picks Debian's default libLLVM (15) otherwise, which crashes on `fminimum`
-    os.environ["DRJIT_LIBLLVM_PATH"] = LLVM_19
+    _llvm = _find_libllvm19()
+    if _llvm:
+        os.environ["DRJIT_LIBLLVM_PATH"] = _llvm
 
 import drjit as dr  # noqa: E402  (after DRJIT_LIBLLVM_PATH)
 import mitsuba as mi  # noqa: E402

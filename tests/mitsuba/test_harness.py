@@ -1,6 +1,6 @@
 """Proves harness.py's conventions against closed forms, so its renders can serve as an oracle.
 
-Run: cd /work/main && .venv/bin/python -m pytest -q -c pytest.ini tests/mitsuba
+Run from the project root: .venv/bin/python -m pytest -q -c pytest.ini tests/mitsuba
 Renders are small (≤ 64×48) and use MITSUBA_THREADS threads (default 2).
 """
 from __future__ import annotations

@@ -5,6 +5,11 @@
 //   H(x, z) = h(x, z) + amplitude · (detail(x/sx, z/sz; g) − E[detail | g]) / σ₀
 // with sx, sz the texel spacing (the first octave is at the texel frequency) and σ₀ the
 // detail's standard deviation on flat ground, so `amplitude` is the RMS relief added there.
+// A voxel's ground density is its signed distance to H's tangent plane, as a linear ramp
+// kRampVoxels voxels long across the surface (docs/decisions.md 7):
+//   density = clamp(0.5 + d / (kRampVoxels·voxel), 0, 1),  d = (H − y) / sqrt(1 + |∇H|²)
+// with ∇H from central differences of H over 2·voxel, so the trilinear 0.5 iso-surface is H
+// at any slope.
 #pragma once
 
 #include <cstdint>
@@ -57,6 +62,10 @@ using wg::TriangleMesh;
 
 class Terrain final : public Field {
  public:
+  /// @brief Length of the density ramp along the surface normal, in voxels: the two voxel
+  /// centres that bracket a plane along a lattice axis are then never clamped.
+  static constexpr double kRampVoxels = 2.0;
+
   Terrain(const HeightMap& map, const TerrainParams& params);
 
   const TerrainParams& params() const { return m_params; }
@@ -93,16 +102,40 @@ class Terrain final : public Field {
   std::vector<float> sample_heights(int nx, int nz) const;
 
   BlockClass classify(const Box3d& box, VoxelSample& uniform) const override;
-  /// @brief Exact for blocks the bounds leave undecided: the surface at its columns.
+  /// @brief Exact for blocks the bounds leave undecided: the surface at its columns (and, near
+  /// it, their one-column border) decides; Mixed where that leaves a doubt.
   BlockClass classify_block(const Block& block, const Vec3i& count, VoxelSample& uniform) const override;
   void sample_block(const Block& block, VoxelSample* out) const override;
 
  private:
   size_t idx(int i, int j) const { return size_t(j) * size_t(m_w) + size_t(i); }
   template <typename F> double bilinear(const std::vector<F>& v, double x, double z) const;
-  void range_over(const Box3d& box, double& lo, double& hi) const;
-  void column_heights(const Block& block, double* H) const;
-  void detail_coords(double x, double z, float& u, float& v) const;  // world → the detail's lattice  // the 8 × 8 columns, as sample_block sees them
+  // over texels: the map's range (lo, hi), its steepest step to the next texel along x, z
+  // (m/m), the detail's guaranteed range (dlo, dhi, × amplitude)
+  struct TileRange {
+    double lo, hi, dx, dz, dlo, dhi;
+  };
+  TileRange range_over(const Box3d& box) const;  // over the texels that reach the box's x–z rectangle
+  // over a box's columns and their border: H's range, the most H changes by over a voxel
+  // along x and z, and voxel·sqrt(1 + |∇H|²) at most
+  struct SurfaceBound {
+    double lo = 0, hi = 0, step_x = 0, step_z = 0, voxel_norm = 0;
+  };
+  SurfaceBound surface_bound(const Box3d& box, double voxel) const;
+  BlockClass classify_bounds(const Box3d& box, double voxel, const SurfaceBound& b, VoxelSample& uniform) const;
+  void detail_coords(double x, double z, float& u, float& v) const;  // world → the detail's lattice
+  // what sample_block and classify_block read, per column (x major): H and the ramp's
+  // vertical length kRampVoxels·voxel·sqrt(1 + |∇H|²) (or a bound of it); the voxels' y
+  struct Columns {
+    double H[kBlockDim * kBlockDim];
+    double ramp[kBlockDim * kBlockDim];
+    double y[kBlockDim];
+  };
+  // H at N columns (N a multiple of 16), the detail in one batched call
+  template <int N> void heights_at(const double (&x)[N], const double (&z)[N], double (&H)[N]) const;
+  void inner_columns(const Block& block, Columns& c) const;  // H and y
+  void exact_ramps(const Block& block, Columns& c) const;    // the ramps, from H and the border columns
+  BlockClass decide(const Columns& c, const Vec3i& count, double voxel, VoxelSample& uniform) const;
 
   TerrainParams m_params;
   int m_w = 0, m_h = 0;
@@ -115,10 +148,10 @@ class Terrain final : public Field {
   double m_gmax = 0, m_sigma0 = 1;
   double m_detail_lo = 0, m_detail_hi = 0;  // bound of the centred, normalised detail × amplitude
   double m_bound_lo = 0, m_bound_hi = 0;
-  // min/max of the texel heights per tile of kTile × kTile texels, for classify()
+  // per tile of kTile × kTile texels, for classify()
   static constexpr int kTile = 8;
   int m_tw = 0, m_th = 0;
-  std::vector<double> m_tile_lo, m_tile_hi;
+  std::vector<TileRange> m_tiles;
 };
 
 }  // namespace wg::model

@@ -203,8 +203,10 @@ base_height = 220
   const auto* t = w.instances[0].terrain;
   ASSERT_NE(t, nullptr);
   EXPECT_DOUBLE_EQ(t->map_height(500.0, 500.0), 320.0);  // min.y + base_height
-  EXPECT_EQ(w.volumes[0]->at({500.0, 310.0, 500.0}).density, 1.0f);
-  EXPECT_EQ(w.volumes[0]->at({500.0, 335.0, 500.0}).density, 0.0f);
+  // density = clamp(0.5 + d / (2 voxels)), d the depth below the surface at the voxel centre
+  EXPECT_EQ(w.volumes[0]->at({500.0, 300.0, 500.0}).density, 1.0f);    // centre 305: d = 15
+  EXPECT_FLOAT_EQ(w.volumes[0]->at({500.0, 310.0, 500.0}).density, 0.75f);  // centre 315: d = 5
+  EXPECT_EQ(w.volumes[0]->at({500.0, 335.0, 500.0}).density, 0.0f);    // centre 335: d = −15
 }
 
 }  // namespace
