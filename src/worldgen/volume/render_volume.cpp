@@ -501,16 +501,46 @@ MajorantGrid RenderVolume::cloud_majorants(const float* sigma_max, size_t materi
     if (mat >= materials) continue;
     openvdb::CoordBBox bb;
     it.getBoundingBox(bb);
-    const float value = dacc.getValue(nanovdb::Coord(bb.min().x(), bb.min().y(), bb.min().z())) * sigma_max[mat];
-    if (!(value > 0.0f)) continue;
-    const int i0 = cell_of(bb.min().x() - pad, g.dims.x), i1 = cell_of(bb.max().x() + pad, g.dims.x);
-    const int j0 = cell_of(bb.min().y() - pad, g.dims.y), j1 = cell_of(bb.max().y() + pad, g.dims.y);
-    const int k0 = cell_of(bb.min().z() - pad, g.dims.z), k1 = cell_of(bb.max().z() + pad, g.dims.z);
-    for (int k = k0; k <= k1; ++k)
-      for (int j = j0; j <= j1; ++j)
-        for (int i = i0; i <= i1; ++i) {
-          float& s = g.sigma[g.index(i, j, k)];
-          s = std::max(s, value);
+    // raise the cells a stretch of voxels [lo, hi] can reach (one voxel further for trilinear)
+    const auto raise = [&](const nanovdb::Coord& lo, const nanovdb::Coord& hi, float density, int reach) {
+      const float value = density * sigma_max[mat];
+      if (!(value > 0.0f)) return;
+      const int i0 = cell_of(lo[0] - reach, g.dims.x), i1 = cell_of(hi[0] + reach, g.dims.x);
+      const int j0 = cell_of(lo[1] - reach, g.dims.y), j1 = cell_of(hi[1] + reach, g.dims.y);
+      const int k0 = cell_of(lo[2] - reach, g.dims.z), k1 = cell_of(hi[2] + reach, g.dims.z);
+      for (int k = k0; k <= k1; ++k)
+        for (int j = j0; j <= j1; ++j)
+          for (int i = i0; i <= i1; ++i) {
+            float& s = g.sigma[g.index(i, j, k)];
+            s = std::max(s, value);
+          }
+    };
+    const nanovdb::Coord lo(bb.min().x(), bb.min().y(), bb.min().z()), hi(bb.max().x(), bb.max().y(), bb.max().z());
+    if (bb.volume() == 1) {
+      raise(lo, hi, dacc.getValue(lo), pad);
+      continue;
+    }
+    // the (type, material) grid is pruned on its own: one of its tiles may cover density
+    // leaves of varying values — take each leaf's maximum (NanoVDB's node statistics)
+    for (int x = lo[0]; x <= hi[0]; x += 8)
+      for (int y = lo[1]; y <= hi[1]; y += 8)
+        for (int z = lo[2]; z <= hi[2]; z += 8) {
+          const nanovdb::Coord c(x, y, z), e(std::min(x + 7, hi[0]), std::min(y + 7, hi[1]), std::min(z + 7, hi[2]));
+          const auto* leaf = dacc.probeLeaf(c);
+          if (!leaf) {
+            raise(c, e, dacc.getValue(c), pad);
+          } else {
+            // cells are whole leaves: a leaf's maximum is its own cell's; trilinear lookups
+            // reach one voxel into the next cell, which takes only the voxels on the faces
+            raise(c, e, leaf->maximum(), 0);
+            if (pad == 0) continue;
+            for (uint32_t n = 0; n < 512; ++n) {
+              const nanovdb::Coord v = leaf->offsetToGlobalCoord(n);
+              const int fx = (v[0] & 7), fy = (v[1] & 7), fz = (v[2] & 7);
+              if (fx != 0 && fx != 7 && fy != 0 && fy != 7 && fz != 0 && fz != 7) continue;
+              if (leaf->isActive(n)) raise(v, v, leaf->getValue(n), pad);
+            }
+          }
         }
   }
   g.max_sigma = *std::max_element(g.sigma.begin(), g.sigma.end());
