@@ -12,7 +12,8 @@ The block passes when |m_ours − m_mitsuba| ≤ 4·sqrt(var_ours + var_mitsuba)
 with `rel` the stated allowance for what is not noise: 1 % for volpath (full depth and
 depth 2), 3 % for raycast's single scattering under the sun alone, 10 % per block for
 raycast's sky quadrature; and over the blocks the medium dominates, the mean ratio within
-1.5 % (volpath), 2 % (raycast, sun) or 2.5 % (raycast, sky).
+1.5 % (volpath) or 2 % (raycast), plus three of its standard
+errors (from the same block variances).
 A planted 5 % error in our albedo (σ_s × 0.95 at fixed σ_t) must fail the same test.
 """
 from __future__ import annotations
@@ -31,6 +32,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 WORLDGEN = pathlib.Path(os.environ.get("WORLDGEN", ROOT / "build" / "apps" / "cli" / "worldgen")).resolve()
 THREADS = int(os.environ.get("MITSUBA_THREADS", "2"))
 BLOCK = 8
+pytestmark = pytest.mark.slow  # about two minutes on 2 cores; the test command runs it
 
 SUN = {"direction": [-0.5, 0.7, -0.3], "irradiance": [3.0, 3.0, 3.0]}
 SKY = [0.3, 0.45, 0.6]
@@ -220,14 +222,17 @@ def compare(ours, theirs, trans, rel, mean_tol, z=4.0):
     dense = blocks_of(trans) < 0.1
     assert dense.sum() >= 4, f"the medium should dominate several blocks, got {int(dense.sum())}"
     mean_ratio = float(ratio[dense].mean())
-    return bool(np.all(excess <= 1.0)) and abs(mean_ratio - 1.0) <= mean_tol, float(excess.max()), mean_ratio, ratio
+    # the mean ratio's own noise: each block ratio's variance ≈ (var_o + var_t) / m_t²
+    se = float(np.sqrt(((vo + vt) / np.maximum(mt, 1e-12) ** 2)[dense].sum()) / dense.sum())
+    ok = bool(np.all(excess <= 1.0)) and abs(mean_ratio - 1.0) <= mean_tol + 3.0 * se
+    return ok, float(excess.max()), mean_ratio, ratio, se
 
 
 def report(label, result):
-    ok, worst, mean_ratio, ratio = result
+    ok, worst, mean_ratio, ratio, se = result
     np.set_printoptions(precision=3, linewidth=160)
     print(f"\n{label}: {'pass' if ok else 'FAIL'}, worst block at {worst:.2f} of its allowance, "
-          f"mean ratio {mean_ratio:.4f} over the dense blocks; ours / mitsuba per block:\n{ratio}")
+          f"mean ratio {mean_ratio:.4f} ± {se:.4f} over the dense blocks; ours / mitsuba per block:\n{ratio}")
     return ok
 
 
@@ -251,16 +256,16 @@ def test_volpath_full_depth_agrees_with_mitsuba(work, name):
 
 @pytest.mark.parametrize("name", ["box", "cumulus", "deck"])
 def test_single_scattering_of_both_integrators_agrees_with_mitsuba_under_the_sun(work, name):
-    theirs = mitsuba_pair(work, name, 2, False, 128)
-    check(work, name, "volpath", 2, False, 64, theirs, rel=0.01, mean_tol=0.015)
+    theirs = mitsuba_pair(work, name, 2, False, 512)
+    check(work, name, "volpath", 2, False, 256, theirs, rel=0.01, mean_tol=0.015)
     check(work, name, "raycast", 2, False, 4, theirs, rel=0.03, mean_tol=0.02, planted=True)
 
 
 @pytest.mark.parametrize("name", ["box", "cumulus", "deck"])
 def test_single_scattering_with_the_sky_agrees_with_mitsuba(work, name):
-    theirs = mitsuba_pair(work, name, 2, True, 128)
-    check(work, name, "volpath", 2, True, 64, theirs, rel=0.01, mean_tol=0.015)
-    check(work, name, "raycast", 2, True, 4, theirs, rel=0.10, mean_tol=0.025, planted=True)
+    theirs = mitsuba_pair(work, name, 2, True, 2048)
+    check(work, name, "volpath", 2, True, 256, theirs, rel=0.01, mean_tol=0.015)
+    check(work, name, "raycast", 2, True, 4, theirs, rel=0.10, mean_tol=0.02, planted=True)
 
 
 @pytest.mark.parametrize("name", ["box", "cumulus", "deck"])
@@ -268,7 +273,7 @@ def test_raycast_and_volpath_agree_at_depth_two(work, name):
     """Under the sun alone both solve single scattering exactly: within noise (+ 2 %). With the
     sky, raycast's quadrature is held to its target, 10 % per block and 4 % on average."""
     for sky, rel, mean_tol in ((False, 0.02, 0.02), (True, 0.10, 0.04)):
-        volpath, trans = ours_pair(work, name, "volpath", 2, sky, 64, aov=True)
+        volpath, trans = ours_pair(work, name, "volpath", 2, sky, 256, aov=True)
         raycast, _ = ours_pair(work, name, "raycast", 2, sky, 4)
         assert report(f"{name} raycast against volpath at max_depth 2, {'sun and sky' if sky else 'sun only'}",
                       compare(raycast, volpath, trans, rel=rel, mean_tol=mean_tol))

@@ -69,6 +69,18 @@ void MediaTracker::start(const Vec3f& o, const Vec3f& d, float tmax) {
 }
 
 bool MediaTracker::next_segment(float& t0, float& t1, float& sigma) {
+  if (m_sources.size() == 1) {
+    // one volume (the common case): its non-empty cells in order
+    Source& s = m_sources[0];
+    while (s.live && (s.t1 <= m_t || s.sigma <= 0.0f)) s.advance();
+    if (!s.live) return false;
+    t0 = std::max(s.t0, m_t);
+    t1 = s.t1;
+    sigma = s.sigma;
+    m_t = t1;
+    ++counters.segments;
+    return true;
+  }
   while (true) {
     bool any = false;
     float start = 3e38f;

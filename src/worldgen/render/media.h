@@ -15,6 +15,7 @@
 #include <worldgen/render/film.h>
 #include <worldgen/render/render_scene.h>
 #include <worldgen/render/sampler.h>
+#include <worldgen/render/sampling.h>
 #include <worldgen/volume/majorant.h>
 #include <worldgen/volume/render_volume.h>
 
@@ -119,6 +120,9 @@ bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t wat
   // water is homogeneous over the whole ray: one segment from 0 to tmax beside the grids
   bool grids = next_segment(t0, t1, sigma);
   float t = 0.0f;
+  // the optical depth to the next tentative collision, −ln(1 − u), spent across segments
+  // (memorylessness: one logarithm per collision, not one per majorant cell)
+  float remaining = sample_exponential(sampler.get1d(), 1.0f);
   while (true) {
     float seg_end, seg_sigma;
     if (grids && t0 <= t) {
@@ -131,11 +135,15 @@ bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t wat
     seg_end = std::min(seg_end, tmax);
     if (seg_sigma > 0.0f) {
       while (true) {
-        const float dt = -std::log1p(-sampler.get1d()) / seg_sigma;
-        if (t + dt >= seg_end) break;
-        t += dt;
+        const float depth = seg_sigma * (seg_end - t);
+        if (remaining >= depth) {
+          remaining -= depth;
+          break;
+        }
+        t += remaining / seg_sigma;
         ++counters.steps;
         if (!collide(t, o + d * t, seg_sigma)) return false;
+        remaining = sample_exponential(sampler.get1d(), 1.0f);
       }
     }
     t = seg_end;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include <worldgen/core/math.h>
@@ -51,6 +52,28 @@ inline Vec3f sample_cosine_hemisphere(float u1, float u2) {
   const float x = r * std::cos(phi), y = r * std::sin(phi);
   return {x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y))};
 }
+
+/// @brief ln x for x > 0 finite, to about 2e-7 relative (free-flight sampling's inner loop:
+/// libm's log1pf was a sixth of a volumetric render). x = m·2^e with m in [√½, √2);
+/// ln m = 2·atanh(t), t = (m − 1)/(m + 1), |t| < 0.172, by its series to t⁹.
+inline float fast_log(float x) {
+  uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  int e = int((bits >> 23) & 0xffu) - 127;
+  bits = (bits & 0x007fffffu) | 0x3f800000u;  // m in [1, 2)
+  float m;
+  std::memcpy(&m, &bits, sizeof m);
+  if (m > 1.41421356f) {
+    m *= 0.5f;
+    ++e;
+  }
+  const float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+  const float series = t * (2.0f + t2 * (0.666666667f + t2 * (0.4f + t2 * (0.285714286f + t2 * 0.222222222f))));
+  return float(e) * 0.693147181f + series;
+}
+
+/// @brief A free-flight distance with rate sigma from u ∈ [0, 1): −ln(1 − u)/sigma.
+inline float sample_exponential(float u, float sigma) { return -fast_log(1.0f - u) / sigma; }
 
 /// @brief The power heuristic (β = 2) weight of a technique with pdf `a` against one with `b`.
 inline float power_heuristic(float a, float b) {

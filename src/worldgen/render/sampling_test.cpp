@@ -248,3 +248,32 @@ TEST(Sampling, Distribution2DPdfAndHistogram) {
 
 }  // namespace
 }  // namespace wg::render
+
+namespace wg::render {
+namespace {
+// The fast logarithm of free-flight sampling against libm over every exponent and a dense
+// sweep of mantissas, and the exponential distances it gives (mean 1/σ, variance 1/σ²).
+TEST(Sampling, FastLogMatchesLibmAndGivesExponentialDistances) {
+  double worst = 0.0;
+  for (uint32_t i = 0; i < (1u << 20); ++i) {
+    const float x = std::ldexp(1.0f + float(i) * 0x1p-20f, int(i % 60) - 50);
+    const double exact = std::log(double(x)), got = double(fast_log(x));
+    worst = std::max(worst, std::fabs(got - exact) / std::max(std::fabs(exact), 1e-3));
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_EQ(fast_log(1.0f), 0.0f);
+  Pcg32 rng(3);
+  double sum = 0, sum2 = 0;
+  const int n = 1000000;
+  const double sigma = 2.5;
+  for (int i = 0; i < n; ++i) {
+    const double t = sample_exponential(rng.next_float(), float(sigma));
+    sum += t;
+    sum2 += t * t;
+  }
+  const double mean = sum / n, var = sum2 / n - mean * mean;
+  EXPECT_NEAR(mean, 1.0 / sigma, 4.0 * (1.0 / sigma) / std::sqrt(double(n)));
+  EXPECT_NEAR(var, 1.0 / (sigma * sigma), 0.01 / (sigma * sigma));
+}
+}  // namespace
+}  // namespace wg::render

@@ -21,6 +21,7 @@ void uv_of(const Vec3f& d, float& u, float& v) {
 
 Sky::Sky(const Rgb& zenith, const Rgb& horizon) : m_zenith(zenith), m_horizon(horizon) {
   m_black = is_black(zenith) && is_black(horizon);
+  m_uniform = zenith == horizon;
   // tabulate the mean luminance of each bin (4 × 4 points) for importance sampling
   std::vector<float> w(kNu * kNv);
   for (size_t j = 0; j < kNv; ++j)
@@ -41,6 +42,11 @@ Rgb Sky::radiance(const Vec3f& d) const {
 }
 
 Rgb Sky::sample(float u1, float u2, Vec3f& d, float& pdf) const {
+  if (m_uniform) {
+    d = sample_uniform_sphere(u1, u2);
+    pdf = kInv4PiF;
+    return m_zenith;
+  }
   float u, v, puv;
   m_dist.sample(u1, u2, u, v, puv);
   d = direction_of(u, v);
@@ -51,6 +57,7 @@ Rgb Sky::sample(float u1, float u2, Vec3f& d, float& pdf) const {
 }
 
 float Sky::pdf(const Vec3f& d) const {
+  if (m_uniform) return kInv4PiF;
   float u, v;
   uv_of(d, u, v);
   return m_dist.pdf(u, v) * kInv4PiF;

@@ -31,6 +31,7 @@ class Sky {
  private:
   Rgb m_zenith, m_horizon;
   bool m_black = false;
+  bool m_uniform = false;  // zenith == horizon: sampled uniformly over the sphere, exactly
   Distribution2D m_dist;  // over (φ/2π, (1 − y)/2): equal-area bins, dω = 4π du dv
 };
 

@@ -40,11 +40,20 @@ struct PathState {
   bool specular = true;    ///< the last vertex was the camera or a delta lobe: no MIS at emitters
   int32_t water = -1;      ///< material of the water the ray is in, −1 in air
   int hero = 0;            ///< channel whose coefficients drive collision choices
+  float sky_select = 1.0f; ///< probability that the last vertex's next-event estimation chose the sky
 };
 
 class VolpathWorker final : public Integrator::Worker {
  public:
-  explicit VolpathWorker(const VolpathIntegrator& in) : m_in(in), m_s(in.scene), m_tracker(in.media) {}
+  explicit VolpathWorker(const VolpathIntegrator& in) : m_in(in), m_s(in.scene), m_tracker(in.media) {
+    // the sky's mean radiance (luminance) over the sphere, for choosing emitters
+    float sum = 0.0f;
+    constexpr int kN = 16;
+    for (int a = 0; a < kN; ++a)
+      for (int b = 0; b < kN; ++b)
+        sum += luminance(m_s.sky.radiance(sample_uniform_sphere((float(a) + 0.5f) / kN, (float(b) + 0.5f) / kN)));
+    m_sky_luminance = sum / float(kN * kN);
+  }
 
   Rgb sample(const Ray& ray, Sampler& sampler) override;
   void add_stats(RenderStats& st) const override {
@@ -65,12 +74,18 @@ class VolpathWorker final : public Integrator::Worker {
   // ratio-tracking transmittance toward a light; updates r_l and r_u as pbrt's SampleLd
   Rgb transmittance(const Vec3f& p, const Vec3f& dir, float dist, int32_t water, int hero, Sampler& sampler, Rgb& r_l, Rgb& r_u);
   // next-event estimation from a medium point (phase) or a surface point (bsdf)
-  Rgb direct_medium(const Vec3f& p, const Vec3f& d, const MediumPoint& mp, const PathState& ps, Sampler& sampler);
-  Rgb direct_surface(const Vec3f& p, const Bsdf& bsdf, const PathState& ps, Sampler& sampler);
+  // next-event estimation toward one emitter, chosen in proportion to its unoccluded
+  // contribution (each delta light: its irradiance × the scattering toward it; the sky: its
+  // mean radiance × the scattering's albedo); `f(w)` is the phase value or f·|cos|, `pdf(w)`
+  // the density with which the vertex samples w. Returns the estimate; `sky_select` gets
+  // the probability the sky had of being chosen (for MIS when a later ray escapes)
+  template <typename Scatter, typename Pdf>
+  Rgb direct(const Vec3f& p, Scatter&& f, Pdf&& pdf, float sky_albedo, const PathState& ps, Sampler& sampler, float& sky_select);
 
   const VolpathIntegrator& m_in;
   const RenderScene& m_s;
   MediaTracker m_tracker;
+  float m_sky_luminance = 0.0f;
   uint64_t m_camera = 0, m_shadow = 0, m_secondary = 0, m_scatters = 0, m_bounces = 0, m_nulls = 0;
 };
 
@@ -100,72 +115,59 @@ Rgb VolpathWorker::transmittance(const Vec3f& p, const Vec3f& dir, float dist, i
   return T;
 }
 
-Rgb VolpathWorker::direct_medium(const Vec3f& p, const Vec3f& d, const MediumPoint& mp, const PathState& ps, Sampler& sampler) {
-  Rgb L{};
-  // delta lights
-  for (const Light& l : m_s.lights) {
-    Vec3f ldir;
-    Rgb E;
-    float dist;
-    light_at(l, p, ldir, E, dist);
-    const float f = mp.phase(dot(d, ldir));
-    if (f <= 0.0f) continue;
-    Rgb r_l(1.0f), r_u(1.0f);
-    const Rgb T = transmittance(p, ldir, dist, ps.water, ps.hero, sampler, r_l, r_u);
-    if (is_black(T)) continue;
-    L += ps.beta * E * T * f / average(ps.r_u * r_l);
+template <typename Scatter, typename Pdf>
+Rgb VolpathWorker::direct(const Vec3f& p, Scatter&& f, Pdf&& pdf, float sky_albedo, const PathState& ps, Sampler& sampler,
+                          float& sky_select) {
+  // the emitters' weights at p
+  constexpr size_t kMaxLights = 16;
+  const size_t nl = std::min(m_s.lights.size(), kMaxLights);
+  float w[kMaxLights + 1];
+  Vec3f dirs[kMaxLights];
+  Rgb E[kMaxLights];
+  float dist[kMaxLights];
+  Rgb fl[kMaxLights];
+  float total = 0.0f;
+  for (size_t i = 0; i < nl; ++i) {
+    light_at(m_s.lights[i], p, dirs[i], E[i], dist[i]);
+    fl[i] = f(dirs[i]);
+    w[i] = luminance(E[i] * fl[i]);
+    total += w[i];
   }
-  // the sky, with MIS against phase sampling
-  if (!m_s.sky.black()) {
-    Vec3f w;
-    float pdf_l;
-    const float u1 = sampler.get1d(), u2 = sampler.get1d();
-    const Rgb Le = m_s.sky.sample(u1, u2, w, pdf_l);
-    const float f = mp.phase(dot(d, w));
-    if (pdf_l > 0.0f && f > 0.0f && !is_black(Le)) {
-      Rgb r_l(1.0f), r_u(1.0f);
-      const Rgb T = transmittance(p, w, kInf, ps.water, ps.hero, sampler, r_l, r_u);
-      if (!is_black(T)) {
-        r_l = r_l * ps.r_u * pdf_l;
-        r_u = r_u * ps.r_u * f;  // the phase function is its own sampling pdf
-        L += ps.beta * Le * T * f / average(r_l + r_u);
-      }
+  w[nl] = m_s.sky.black() ? 0.0f : m_sky_luminance * sky_albedo;
+  total += w[nl];
+  sky_select = total > 0.0f ? w[nl] / total : 0.0f;
+  if (!(total > 0.0f)) return {};
+  // choose one
+  float x = sampler.get1d() * total;
+  size_t pick = nl;
+  for (size_t i = 0; i <= nl; ++i) {
+    if (x < w[i] || i == nl) {
+      pick = i;
+      break;
     }
+    x -= w[i];
   }
-  return L;
-}
-
-Rgb VolpathWorker::direct_surface(const Vec3f& p, const Bsdf& bsdf, const PathState& ps, Sampler& sampler) {
-  Rgb L{};
-  for (const Light& l : m_s.lights) {
-    Vec3f ldir;
-    Rgb E;
-    float dist;
-    light_at(l, p, ldir, E, dist);
-    const Rgb f = bsdf.eval(ldir);
-    if (is_black(f)) continue;
-    Rgb r_l(1.0f), r_u(1.0f);
-    const Rgb T = transmittance(p, ldir, dist, ps.water, ps.hero, sampler, r_l, r_u);
-    if (is_black(T)) continue;
-    L += ps.beta * E * T * f / average(ps.r_u * r_l);
+  if (w[pick] <= 0.0f) return {};
+  const float p_select = w[pick] / total;
+  Rgb r_l(1.0f), r_u(1.0f);
+  if (pick < nl) {
+    // a delta light: no MIS
+    const Rgb T = transmittance(p, dirs[pick], dist[pick], ps.water, ps.hero, sampler, r_l, r_u);
+    if (is_black(T)) return {};
+    return ps.beta * E[pick] * T * fl[pick] / (p_select * average(ps.r_u * r_l));
   }
-  if (!m_s.sky.black()) {
-    Vec3f w;
-    float pdf_l;
-    const float u1 = sampler.get1d(), u2 = sampler.get1d();
-    const Rgb Le = m_s.sky.sample(u1, u2, w, pdf_l);
-    const Rgb f = bsdf.eval(w);
-    if (pdf_l > 0.0f && !is_black(f) && !is_black(Le)) {
-      Rgb r_l(1.0f), r_u(1.0f);
-      const Rgb T = transmittance(p, w, kInf, ps.water, ps.hero, sampler, r_l, r_u);
-      if (!is_black(T)) {
-        r_l = r_l * ps.r_u * pdf_l;
-        r_u = r_u * ps.r_u * bsdf.pdf(w);
-        L += ps.beta * Le * T * f / average(r_l + r_u);
-      }
-    }
-  }
-  return L;
+  // the sky, with MIS against the vertex's own sampling
+  Vec3f wi;
+  float pdf_l;
+  const float u1 = sampler.get1d(), u2 = sampler.get1d();
+  const Rgb Le = m_s.sky.sample(u1, u2, wi, pdf_l);
+  const Rgb fs = f(wi);
+  if (!(pdf_l > 0.0f) || is_black(fs) || is_black(Le)) return {};
+  const Rgb T = transmittance(p, wi, kInf, ps.water, ps.hero, sampler, r_l, r_u);
+  if (is_black(T)) return {};
+  r_l = r_l * ps.r_u * (p_select * pdf_l);
+  r_u = r_u * ps.r_u * pdf(wi);
+  return ps.beta * Le * T * fs / average(r_l + r_u);
 }
 
 Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
@@ -208,7 +210,9 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
             terminated = true;
             return false;
           }
-          L += direct_medium(p, d, mp, ps, sampler);
+          L += direct(
+              p, [&](const Vec3f& w) { return Rgb(mp.phase(dot(d, w))); }, [&](const Vec3f& w) { return mp.phase(dot(d, w)); }, 1.0f,
+              ps, sampler, ps.sky_select);
           const float g = mp.pick_g(sampler.get1d());
           float phase_pdf;
           const float u1 = sampler.get1d(), u2 = sampler.get1d();
@@ -255,7 +259,7 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
         if (ps.specular) {
           L += ps.beta * Le / average(ps.r_u);
         } else {
-          const Rgb r_l = ps.r_l * m_s.sky.pdf(d);
+          const Rgb r_l = ps.r_l * (ps.sky_select * m_s.sky.pdf(d));
           L += ps.beta * Le / average(ps.r_u + r_l);
         }
       }
@@ -268,7 +272,10 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
     const Material& m = m_s.materials[size_t(si.material)];
     const Bsdf bsdf(m, si.n, -d);
     const Vec3f nf = bsdf.facing_normal();
-    if (bsdf.has_non_delta()) L += direct_surface(si.p + nf * si.offset, bsdf, ps, sampler);
+    if (bsdf.has_non_delta())
+      L += direct(
+          si.p + nf * si.offset, [&](const Vec3f& w) { return bsdf.eval(w); }, [&](const Vec3f& w) { return bsdf.pdf(w); },
+          m.kd * luminance(m.color) + m.ks, ps, sampler, ps.sky_select);
     BsdfSample bs;
     const float ul = sampler.get1d(), u1 = sampler.get1d(), u2 = sampler.get1d();
     if (!bsdf.sample(ul, u1, u2, bs)) return L;

@@ -57,6 +57,7 @@ struct RenderVolume::Impl {
   const nanovdb::NanoGrid<int32_t>* code = nullptr;
   openvdb::Int32Grid::Ptr code_grid;  // kept for iteration over active voxels and tiles
   Vec3i dims;
+  int32_t only_material = -1;  // ≥ 0: every active voxel is cloud of this material (air is 0 density)
 
   struct Accessors {
     DensityAcc d;
@@ -112,6 +113,11 @@ struct RenderVolume::Impl {
   }
 
   float cloud_voxel(DensityAcc& d, CodeAcc& c, const nanovdb::Coord& ijk, int32_t& material) const {
+    if (only_material >= 0) {
+      // one lookup: air and inactive voxels hold the background density 0
+      material = only_material;
+      return d.getValue(ijk);
+    }
     if (!d.isActive(ijk)) return 0.0f;
     const int32_t packed = c.getValue(ijk);
     if (type_of(packed) != kCloud) return 0.0f;
@@ -148,14 +154,22 @@ RenderVolume::RenderVolume(const BakedVolume& v) : m(std::make_unique<Impl>()), 
   // pack type and material into one grid with the same topology
   m->code_grid = g.type->deepCopy();
   auto macc = g.material->getConstAccessor();
+  bool single = true;
+  int32_t first_material = -1;
   for (auto it = m->code_grid->beginValueOn(); it; ++it) {
     const int32_t type = *it;
-    it.setValue(pack(type, macc.getValue(it.getCoord())));
+    const int32_t material = macc.getValue(it.getCoord());
+    it.setValue(pack(type, material));
+    if (first_material < 0) first_material = material;
+    single = single && type == kCloud && material == first_material;
     m_has_media = m_has_media || is_medium(type);
     m_has_clouds = m_has_clouds || type == kCloud;
     m_has_surfaces = m_has_surfaces || is_surface(type);
     if (is_medium(type)) m_medium_voxels += it.getVoxelCount();
   }
+  // the one-lookup path needs air at exactly 0 wherever a density is stored but not active
+  if (single && first_material >= 0 && g.density->background() == 0.0f) m->only_material = first_material;
+  m_only_cloud_material = m->only_material;
   m->density_handle = nanovdb::openToNanoVDB(*g.density);
   m->code_handle = nanovdb::openToNanoVDB(*m->code_grid);
   m->density = m->density_handle.grid<float>();

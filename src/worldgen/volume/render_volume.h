@@ -125,6 +125,7 @@ class RenderVolume {
   std::string m_name;
   Lattice m_lattice;
   bool m_has_media = false, m_has_clouds = false, m_has_surfaces = false;
+  int32_t m_only_cloud_material = -1;  // ≥ 0: every active voxel is cloud of this material
   uint64_t m_medium_voxels = 0;
 };
 
