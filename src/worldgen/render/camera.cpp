@@ -15,4 +15,14 @@ Vec3f Camera::direction(float px, float py) const {
   return normalize(w + u * sx + v * sy);
 }
 
+CameraFrame::CameraFrame(const Camera& c) {
+  m_w = normalize(c.look_at - c.position);
+  m_u = normalize(cross(m_w, c.up));
+  m_v = cross(m_u, m_w);
+  m_half_h = std::tan(float(radians(c.fov)) * 0.5f);
+  m_half_w = m_half_h * float(c.width) / float(c.height);
+  m_inv_w2 = 2.0f / float(c.width);
+  m_inv_h2 = 2.0f / float(c.height);
+}
+
 }  // namespace wg::render

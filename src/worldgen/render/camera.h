@@ -20,4 +20,17 @@ struct Camera {
   Vec3f direction(float px, float py) const;
 };
 
+/// @brief A camera's frame, computed once: direction() without the trigonometry.
+struct CameraFrame {
+  explicit CameraFrame(const Camera& c);
+  Vec3f direction(float px, float py) const {
+    const float sx = (px * m_inv_w2 - 1.0f) * m_half_w, sy = (1.0f - py * m_inv_h2) * m_half_h;
+    return normalize(m_w + m_u * sx + m_v * sy);
+  }
+
+ private:
+  Vec3f m_w, m_u, m_v;
+  float m_half_w, m_half_h, m_inv_w2, m_inv_h2;
+};
+
 }  // namespace wg::render

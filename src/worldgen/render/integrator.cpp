@@ -57,6 +57,7 @@ std::unique_ptr<Integrator> make_integrator(const RenderScene& scene, const Rend
 Film render(const RenderScene& scene, const RenderSettings& set, RenderStats& stats) {
   const auto start = Clock::now();
   const Camera& cam = scene.camera;
+  const CameraFrame frame(cam);
   const bool aovs = set.aov_depth || set.aov_transmittance;
   // the film first (cheap to check), then the integrator's caches
   {
@@ -130,7 +131,7 @@ Film render(const RenderScene& scene, const RenderSettings& set, RenderStats& st
             for (int s = done; s < done + n; ++s) {
               Sampler sampler(set.seed, uint64_t(pix), uint64_t(s));
               const float jx = centre ? 0.5f : sampler.get1d(), jy = centre ? 0.5f : sampler.get1d();
-              const Ray ray{cam.position, cam.direction(float(x) + jx, float(y) + jy)};
+              const Ray ray{cam.position, frame.direction(float(x) + jx, float(y) + jy)};
               const Rgb L = worker->sample(ray, sampler);
               // a non-finite sample is a bug; never let it poison the pixel
               if (is_finite(L))

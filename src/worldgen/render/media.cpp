@@ -60,27 +60,7 @@ MediaTracker::MediaTracker(const Media& media) : m_media(media), m_sources(media
   for (uint32_t v : media.cloud_volumes()) m_readers.emplace_back(*media.scene().volumes[v]);
 }
 
-void MediaTracker::start(const Vec3f& o, const Vec3f& d, float tmax) {
-  m_t = 0.0f;
-  for (size_t i = 0; i < m_sources.size(); ++i) {
-    m_sources[i].dda = volume::MajorantDda(m_media.majorants(i), o, d, 0.0f, tmax);
-    m_sources[i].advance();
-  }
-}
-
-bool MediaTracker::next_segment(float& t0, float& t1, float& sigma) {
-  if (m_sources.size() == 1) {
-    // one volume (the common case): its non-empty cells in order
-    Source& s = m_sources[0];
-    while (s.live && (s.t1 <= m_t || s.sigma <= 0.0f)) s.advance();
-    if (!s.live) return false;
-    t0 = std::max(s.t0, m_t);
-    t1 = s.t1;
-    sigma = s.sigma;
-    m_t = t1;
-    ++counters.segments;
-    return true;
-  }
+bool MediaTracker::next_merged(float& t0, float& t1, float& sigma) {
   while (true) {
     bool any = false;
     float start = 3e38f;

@@ -103,8 +103,28 @@ class MediaTracker {
       return live;
     }
   };
-  void start(const Vec3f& o, const Vec3f& d, float tmax);
-  bool next_segment(float& t0, float& t1, float& sigma);
+  void start(const Vec3f& o, const Vec3f& d, float tmax) {
+    m_t = 0.0f;
+    for (size_t i = 0; i < m_sources.size(); ++i) {
+      m_sources[i].dda = volume::MajorantDda(m_media.majorants(i), o, d, 0.0f, tmax);
+      m_sources[i].advance();
+    }
+  }
+  /// @brief The next segment of non-zero summed majorant.
+  bool next_segment(float& t0, float& t1, float& sigma) {
+    if (m_sources.size() != 1) return next_merged(t0, t1, sigma);
+    // one volume (the common case): its non-empty cells in order
+    Source& s = m_sources[0];
+    while (s.live && (s.t1 <= m_t || s.sigma <= 0.0f)) s.advance();
+    if (!s.live) return false;
+    t0 = std::max(s.t0, m_t);
+    t1 = s.t1;
+    sigma = s.sigma;
+    m_t = t1;
+    ++counters.segments;
+    return true;
+  }
+  bool next_merged(float& t0, float& t1, float& sigma);
 
   const Media& m_media;
   std::vector<volume::RenderVolume::Reader> m_readers;  // per cloud volume

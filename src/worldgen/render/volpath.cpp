@@ -77,7 +77,7 @@ class VolpathWorker final : public Integrator::Worker {
   // next-event estimation toward one emitter, chosen in proportion to its unoccluded
   // contribution (each delta light: its irradiance × the scattering toward it; the sky: its
   // mean radiance × the scattering's albedo); `f(w)` is the phase value or f·|cos|, `pdf(w)`
-  // the density with which the vertex samples w. Returns the estimate; `sky_select` gets
+  // the density with which the vertex samples w (given f(w)). Returns the estimate; `sky_select` gets
   // the probability the sky had of being chosen (for MIS when a later ray escapes)
   template <typename Scatter, typename Pdf>
   Rgb direct(const Vec3f& p, Scatter&& f, Pdf&& pdf, float sky_albedo, const PathState& ps, Sampler& sampler, float& sky_select);
@@ -166,7 +166,7 @@ Rgb VolpathWorker::direct(const Vec3f& p, Scatter&& f, Pdf&& pdf, float sky_albe
   const Rgb T = transmittance(p, wi, kInf, ps.water, ps.hero, sampler, r_l, r_u);
   if (is_black(T)) return {};
   r_l = r_l * ps.r_u * (p_select * pdf_l);
-  r_u = r_u * ps.r_u * pdf(wi);
+  r_u = r_u * ps.r_u * pdf(wi, fs);
   return ps.beta * Le * T * fs / average(r_l + r_u);
 }
 
@@ -211,7 +211,7 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
             return false;
           }
           L += direct(
-              p, [&](const Vec3f& w) { return Rgb(mp.phase(dot(d, w))); }, [&](const Vec3f& w) { return mp.phase(dot(d, w)); }, 1.0f,
+              p, [&](const Vec3f& w) { return Rgb(mp.phase(dot(d, w))); }, [](const Vec3f&, const Rgb& f) { return f.x; }, 1.0f,
               ps, sampler, ps.sky_select);
           const float g = mp.pick_g(sampler.get1d());
           float phase_pdf;
@@ -274,7 +274,7 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
     const Vec3f nf = bsdf.facing_normal();
     if (bsdf.has_non_delta())
       L += direct(
-          si.p + nf * si.offset, [&](const Vec3f& w) { return bsdf.eval(w); }, [&](const Vec3f& w) { return bsdf.pdf(w); },
+          si.p + nf * si.offset, [&](const Vec3f& w) { return bsdf.eval(w); }, [&](const Vec3f& w, const Rgb&) { return bsdf.pdf(w); },
           m.kd * luminance(m.color) + m.ks, ps, sampler, ps.sky_select);
     BsdfSample bs;
     const float ul = sampler.get1d(), u1 = sampler.get1d(), u2 = sampler.get1d();

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -31,7 +32,7 @@ struct MajorantGrid {
 class MajorantDda {
  public:
   MajorantDda() = default;
-  MajorantDda(const MajorantGrid& g, const Vec3f& o, const Vec3f& d, float tmin, float tmax) : m_g(&g) {
+  MajorantDda(const MajorantGrid& g, const Vec3f& o, const Vec3f& d, float tmin, float tmax) : m_sigma(g.sigma.data()) {
     const float inv_cell = float(1.0 / g.cell);
     const float q0[3] = {float(double(o.x) - g.origin.x) * inv_cell, float(double(o.y) - g.origin.y) * inv_cell,
                          float(double(o.z) - g.origin.z) * inv_cell};
@@ -69,6 +70,9 @@ class MajorantDda {
       }
       m_end[a] = m_step[a] > 0 ? n[a] : -1;
     }
+    const ptrdiff_t stride[3] = {1, ptrdiff_t(n[0]), ptrdiff_t(n[0]) * ptrdiff_t(n[1])};
+    for (int a = 0; a < 3; ++a) m_stride[a] = stride[a] * m_step[a];
+    m_idx = ptrdiff_t(g.index(m_cell[0], m_cell[1], m_cell[2]));
     m_live = true;
   }
 
@@ -78,9 +82,10 @@ class MajorantDda {
     const int a = m_next[0] < m_next[1] ? (m_next[0] < m_next[2] ? 0 : 2) : (m_next[1] < m_next[2] ? 1 : 2);
     t0 = m_t;
     t1 = std::min(m_next[a], m_tmax);
-    sigma = m_g->sigma[m_g->index(m_cell[0], m_cell[1], m_cell[2])];
+    sigma = m_sigma[m_idx];
     m_t = t1;
     m_cell[a] += m_step[a];
+    m_idx += m_stride[a];
     m_next[a] += m_delta[a];
     if (t1 >= m_tmax || m_cell[a] == m_end[a]) m_live = false;
     return true;
@@ -88,7 +93,8 @@ class MajorantDda {
   bool live() const { return m_live; }
 
  private:
-  const MajorantGrid* m_g = nullptr;
+  const float* m_sigma = nullptr;
+  ptrdiff_t m_idx = 0, m_stride[3] = {0, 0, 0};
   bool m_live = false;
   float m_t = 0.0f, m_tmax = 0.0f;
   int m_cell[3] = {0, 0, 0}, m_step[3] = {0, 0, 0}, m_end[3] = {0, 0, 0};
