@@ -26,7 +26,7 @@ float MediumPoint::pick_g(float u) const {
   return g[parts - 1];
 }
 
-Media::Media(const RenderScene& scene, volume::Filter filter, MemoryBudget& budget) : m_scene(scene), m_filter(filter) {
+Media::Media(const RenderScene& scene, volume::Filter filter, MemoryBudget& budget, bool allow_dense) : m_scene(scene), m_filter(filter) {
   std::vector<float> sigma_max;
   for (const auto& m : scene.materials) {
     MediumCoefficients c;
@@ -53,6 +53,20 @@ Media::Media(const RenderScene& scene, volume::Filter filter, MemoryBudget& budg
     if (g.empty()) continue;
     m_cloud_volumes.push_back(i);
     m_majorants.push_back(std::move(g));
+    // small single-material clouds: a dense copy of the density, if the budget allows
+    Dense dense;
+    const uint64_t bytes = v.lattice().voxel_count() * sizeof(float);
+    constexpr uint64_t kDenseMax = uint64_t(64) << 20;
+    if (allow_dense && v.only_cloud_material() >= 0 && bytes <= kDenseMax && (budget.limit() == 0 || budget.used() + bytes <= budget.limit())) {
+      budget.charge(bytes, fmt::format("the dense density copy of volume \"{}\"", v.name()));
+      dense.density.assign(v.lattice().voxel_count(), 0.0f);
+      v.fill_dense(dense.density.data());
+      dense.origin = v.lattice().origin;
+      dense.inv_voxel = float(1.0 / v.lattice().voxel);
+      dense.dims = v.lattice().dims;
+      dense.material = v.only_cloud_material();
+    }
+    m_dense.push_back(std::move(dense));
   }
 }
 
@@ -90,6 +104,25 @@ bool MediaTracker::next_merged(float& t0, float& t1, float& sigma) {
   }
 }
 
+float MediaTracker::dense_lookup(const Media::Dense& dn, const Vec3f& p, int32_t& material) const {
+  const float qx = float(double(p.x) - dn.origin.x) * dn.inv_voxel, qy = float(double(p.y) - dn.origin.y) * dn.inv_voxel,
+              qz = float(double(p.z) - dn.origin.z) * dn.inv_voxel;
+  const Vec3i n = dn.dims;
+  if (!(qx >= 0.0f && qy >= 0.0f && qz >= 0.0f && qx < float(n.x) && qy < float(n.y) && qz < float(n.z))) return 0.0f;
+  material = dn.material;
+  const auto at = [&](int i, int j, int k) { return dn.density[(size_t(k) * size_t(n.y) + size_t(j)) * size_t(n.x) + size_t(i)]; };
+  if (m_media.filter() == volume::Filter::Nearest) return at(int(qx), int(qy), int(qz));
+  // trilinear between voxel centres, indices clamped to the lattice
+  const float x = qx - 0.5f, y = qy - 0.5f, z = qz - 0.5f;
+  const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+  const float u = x - fx, v = y - fy, w = z - fz;
+  const int i0 = std::max(int(fx), 0), j0 = std::max(int(fy), 0), k0 = std::max(int(fz), 0);
+  const int i1 = std::min(int(fx) + 1, n.x - 1), j1 = std::min(int(fy) + 1, n.y - 1), k1 = std::min(int(fz) + 1, n.z - 1);
+  const float c00 = at(i0, j0, k0) * (1 - u) + at(i1, j0, k0) * u, c10 = at(i0, j1, k0) * (1 - u) + at(i1, j1, k0) * u;
+  const float c01 = at(i0, j0, k1) * (1 - u) + at(i1, j0, k1) * u, c11 = at(i0, j1, k1) * (1 - u) + at(i1, j1, k1) * u;
+  return (c00 * (1 - v) + c10 * v) * (1 - w) + (c01 * (1 - v) + c11 * v) * w;
+}
+
 MediumPoint MediaTracker::at(const Vec3f& p, int32_t water) const {
   MediumPoint mp;
   const auto add = [&](const MediumCoefficients& c, float dens) {
@@ -104,7 +137,8 @@ MediumPoint MediaTracker::at(const Vec3f& p, int32_t water) const {
   };
   for (size_t i = 0; i < m_readers.size(); ++i) {
     int32_t material = -1;
-    const float dens = m_readers[i].cloud(p, m_media.filter(), material);
+    const Media::Dense& dn = m_media.dense(i);
+    const float dens = dn.density.empty() ? m_readers[i].cloud(p, m_media.filter(), material) : dense_lookup(dn, p, material);
     if (dens > 0.0f && material >= 0) add(m_media.coefficients(material), dens);
   }
   if (water >= 0) add(m_media.coefficients(water), 1.0f);

@@ -46,9 +46,9 @@ struct MediumPoint {
 /// @brief The scene's media, shared by every thread: coefficients and majorant grids.
 class Media {
  public:
-  /// @brief Builds each cloud volume's majorant grid (8-voxel cells, at most 4 M cells),
-  /// charging `budget` first.
-  Media(const RenderScene& scene, volume::Filter filter, MemoryBudget& budget);
+  /// @brief Builds each cloud volume's majorant grid (8-voxel cells, at most 4 M cells) and,
+  /// if `dense`, the dense copies, charging `budget` first.
+  Media(const RenderScene& scene, volume::Filter filter, MemoryBudget& budget, bool dense = true);
   const RenderScene& scene() const { return m_scene; }
   volume::Filter filter() const { return m_filter; }
   const MediumCoefficients& coefficients(int32_t material) const { return m_coeffs[size_t(material)]; }
@@ -57,6 +57,16 @@ class Media {
   const volume::MajorantGrid& majorants(size_t i) const { return m_majorants[i]; }
   bool chromatic() const { return m_chromatic; }
   bool empty() const { return m_cloud_volumes.empty(); }
+  /// @brief A dense copy of cloud volume i's density (single-material volumes of at most
+  /// 64 MiB; empty otherwise): one load per lookup instead of a tree walk.
+  struct Dense {
+    std::vector<float> density;
+    Vec3d origin;
+    float inv_voxel = 1;
+    Vec3i dims;
+    int32_t material = -1;
+  };
+  const Dense& dense(size_t i) const { return m_dense[i]; }
 
  private:
   const RenderScene& m_scene;
@@ -64,6 +74,7 @@ class Media {
   std::vector<MediumCoefficients> m_coeffs;
   std::vector<uint32_t> m_cloud_volumes;
   std::vector<volume::MajorantGrid> m_majorants;
+  std::vector<Dense> m_dense;
   bool m_chromatic = false;
 };
 
@@ -125,6 +136,7 @@ class MediaTracker {
     return true;
   }
   bool next_merged(float& t0, float& t1, float& sigma);
+  float dense_lookup(const Media::Dense& dn, const Vec3f& p, int32_t& material) const;
 
   const Media& m_media;
   std::vector<volume::RenderVolume::Reader> m_readers;  // per cloud volume
@@ -139,6 +151,7 @@ bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t wat
   float t0, t1, sigma;
   // water is homogeneous over the whole ray: one segment from 0 to tmax beside the grids
   bool grids = next_segment(t0, t1, sigma);
+  if (!grids && sigma_w <= 0.0f) return true;  // nothing along the ray
   float t = 0.0f;
   // the optical depth to the next tentative collision, −ln(1 − u), spent across segments
   // (memorylessness: one logarithm per collision, not one per majorant cell)

@@ -91,13 +91,16 @@ TEST(Tracking, DeltaAndRatioTrackingMatchExpMinusTauOnAHeterogeneousGrid) {
   const Vec3d c(0.3, -0.2, 0.5);
   const WavyCloud field(c, 6.0, 3.1);
   const auto baked = bake_field(field, {c - Vec3d(6.5), c + Vec3d(6.5)}, 0.25);
-  for (const auto filter : {volume::Filter::Nearest, volume::Filter::Trilinear}) {
+  // both lookups: the NanoVDB tree and the dense copy of small volumes
+  for (const auto [filter, dense] : {std::pair{volume::Filter::Nearest, false}, std::pair{volume::Filter::Trilinear, false},
+                                     std::pair{volume::Filter::Nearest, true}, std::pair{volume::Filter::Trilinear, true}}) {
     RenderScene scene = testing::empty_scene(4, 4, {0, 0, -10}, {0, 0, 0}, 30, {0, 0, 0});
     scene.materials = {Material{.sigma_s = Rgb(0.3f), .sigma_a = Rgb(0.1f)}};
     scene.volumes.push_back(std::make_unique<volume::RenderVolume>(*baked));
     scene.geometry->commit();
     MemoryBudget budget(0, 0, "");
-    const Media media(scene, filter, budget);
+    const Media media(scene, filter, budget, dense);
+    ASSERT_EQ(media.dense(0).density.empty(), !dense);
     ASSERT_EQ(media.cloud_volumes().size(), 1u);
     MediaTracker tr(media);
     // rays through the cloud at several offsets and directions (τ from ~0.3 to ~5)
@@ -150,7 +153,7 @@ TEST(Tracking, MajorantsBoundTheMediumEverywhere) {
     scene.volumes.push_back(std::make_unique<volume::RenderVolume>(*baked));
     scene.geometry->commit();
     MemoryBudget budget(0, 0, "");
-    const Media media(scene, filter, budget);
+    const Media media(scene, filter, budget, false);
     EXPECT_TRUE(media.chromatic());
     MediaTracker tr(media);
     const auto& g = media.majorants(0);

@@ -96,7 +96,6 @@ Rgb VolpathWorker::transmittance(const Vec3f& p, const Vec3f& dir, float dist, i
   ++m_shadow;
   if (surface_between(m_s, p, dir, dist, water >= 0, m_in.media.filter())) return {};
   Rgb T(1.0f);
-  if (!m_tracker.any(p, dir, dist, water)) return T;
   m_tracker.track(p, dir, dist, water, sampler, [&](float, const Vec3f& x, float sigma_maj) {
     const MediumPoint mp = m_tracker.at(x, water);
     const Rgb sigma_n = max(Rgb(sigma_maj) - mp.sigma_t(), Rgb(0.0f));
@@ -183,7 +182,7 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
     const float tmax = si.hit() ? si.t : kInf;
 
     // --- media along the segment: delta tracking ---
-    if (m_tracker.any(o, d, tmax, ps.water)) {
+    {
       bool scattered = false, terminated = false;
       const int h = ps.hero;
       m_tracker.track(o, d, tmax, ps.water, sampler, [&](float, const Vec3f& p, float sigma_maj) {

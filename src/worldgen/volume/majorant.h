@@ -17,6 +17,7 @@ namespace wg::volume {
 struct MajorantGrid {
   Vec3d origin;          ///< world position of cell (0, 0, 0)'s min corner (the lattice origin)
   double cell = 1.0;     ///< cell edge, m
+  float inv_cell = 1.0f; ///< 1 / cell
   int cell_voxels = 8;   ///< cell edge in voxels
   Vec3i dims;            ///< cell counts
   std::vector<float> sigma;  ///< majorant σ̄ per cell, 1/m, index (k·dims.y + j)·dims.x + i
@@ -33,18 +34,21 @@ class MajorantDda {
  public:
   MajorantDda() = default;
   MajorantDda(const MajorantGrid& g, const Vec3f& o, const Vec3f& d, float tmin, float tmax) : m_sigma(g.sigma.data()) {
-    const float inv_cell = float(1.0 / g.cell);
+    const float inv_cell = g.inv_cell;
     const float q0[3] = {float(double(o.x) - g.origin.x) * inv_cell, float(double(o.y) - g.origin.y) * inv_cell,
                          float(double(o.z) - g.origin.z) * inv_cell};
     const float dq[3] = {d.x * inv_cell, d.y * inv_cell, d.z * inv_cell};
     const int n[3] = {g.dims.x, g.dims.y, g.dims.z};
+    float inv[3];
     // clip to the grid's box
     for (int a = 0; a < 3; ++a) {
       if (dq[a] == 0.0f) {
         if (q0[a] < 0.0f || q0[a] > float(n[a])) return;
+        inv[a] = 0.0f;
         continue;
       }
-      float t0 = -q0[a] / dq[a], t1 = (float(n[a]) - q0[a]) / dq[a];
+      inv[a] = 1.0f / dq[a];
+      float t0 = -q0[a] * inv[a], t1 = (float(n[a]) - q0[a]) * inv[a];
       if (t0 > t1) std::swap(t0, t1);
       tmin = std::max(tmin, t0);
       tmax = std::min(tmax, t1);
@@ -55,19 +59,9 @@ class MajorantDda {
     for (int a = 0; a < 3; ++a) {
       const float q = q0[a] + dq[a] * tmin;
       m_cell[a] = std::clamp(int(std::floor(q)), 0, n[a] - 1);
-      if (dq[a] > 0.0f) {
-        m_step[a] = 1;
-        m_delta[a] = 1.0f / dq[a];
-        m_next[a] = tmin + (float(m_cell[a] + 1) - q) / dq[a];
-      } else if (dq[a] < 0.0f) {
-        m_step[a] = -1;
-        m_delta[a] = -1.0f / dq[a];
-        m_next[a] = tmin + (float(m_cell[a]) - q) / dq[a];
-      } else {
-        m_step[a] = 0;
-        m_delta[a] = 0.0f;
-        m_next[a] = 3e38f;
-      }
+      m_step[a] = dq[a] > 0.0f ? 1 : (dq[a] < 0.0f ? -1 : 0);
+      m_delta[a] = std::fabs(inv[a]);
+      m_next[a] = m_step[a] == 0 ? 3e38f : tmin + (float(m_cell[a] + (m_step[a] > 0 ? 1 : 0)) - q) * inv[a];
       m_end[a] = m_step[a] > 0 ? n[a] : -1;
     }
     const ptrdiff_t stride[3] = {1, ptrdiff_t(n[0]), ptrdiff_t(n[0]) * ptrdiff_t(n[1])};

@@ -503,6 +503,7 @@ MajorantGrid RenderVolume::cloud_majorants(const float* sigma_max, size_t materi
   g.dims = majorant_dims(m_lattice, cell_voxels, max_cells, g.cell_voxels);
   g.origin = m_lattice.origin;
   g.cell = m_lattice.voxel * g.cell_voxels;
+  g.inv_cell = float(1.0 / g.cell);
   g.sigma.assign(size_t(g.dims.x) * size_t(g.dims.y) * size_t(g.dims.z), 0.0f);
   if (!m_has_clouds) return g;
   auto dacc = m->density->getAccessor();
@@ -562,6 +563,21 @@ MajorantGrid RenderVolume::cloud_majorants(const float* sigma_max, size_t materi
 }
 
 // --- whole-volume queries -----------------------------------------------------------------
+
+void RenderVolume::fill_dense(float* out) const {
+  auto dacc = m->density->getAccessor();
+  const Vec3i n = m_lattice.dims;
+  for (auto it = m->code_grid->cbeginValueOn(); it; ++it) {
+    openvdb::CoordBBox bb;
+    it.getBoundingBox(bb);
+    bb.intersect(openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(n.x - 1, n.y - 1, n.z - 1)));
+    if (bb.empty()) continue;
+    for (int k = bb.min().z(); k <= bb.max().z(); ++k)
+      for (int j = bb.min().y(); j <= bb.max().y(); ++j)
+        for (int i = bb.min().x(); i <= bb.max().x(); ++i)
+          out[(size_t(k) * size_t(n.y) + size_t(j)) * size_t(n.x) + size_t(i)] = dacc.getValue(nanovdb::Coord(i, j, k));
+  }
+}
 
 model::VoxelSample RenderVolume::at(const Vec3d& p) const {
   const Vec3i c = m_lattice.index_of(p);

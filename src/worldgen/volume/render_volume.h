@@ -111,6 +111,13 @@ class RenderVolume {
   /// @brief Cells such a grid would have (for memory estimates before building it).
   static Vec3i majorant_dims(const Lattice& lattice, int cell_voxels, uint64_t max_cells, int& chosen_cell_voxels);
 
+  /// @brief The material of every cloud voxel if there is one (all active voxels are cloud
+  /// of it), else −1.
+  int32_t only_cloud_material() const { return m_only_cloud_material; }
+  /// @brief Writes the density of every lattice voxel (i, j, k) to out[(k·dims.y + j)·dims.x + i]
+  /// (0 for air), for volumes of one cloud material; `out` must hold voxel_count() floats.
+  void fill_dense(float* out) const;
+
   /// @brief Density and type of the voxel containing world point p.
   model::VoxelSample at(const Vec3d& p) const;
   /// @brief Calls fn(i, j, k) for every lattice voxel holding a medium (cloud or water).
