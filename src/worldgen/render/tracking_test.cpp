@@ -92,7 +92,7 @@ TEST(Tracking, DeltaAndRatioTrackingMatchExpMinusTauOnAHeterogeneousGrid) {
   const WavyCloud field(c, 6.0, 3.1);
   const auto baked = bake_field(field, {c - Vec3d(6.5), c + Vec3d(6.5)}, 0.25);
   // both lookups: the NanoVDB tree and the dense copy of small volumes
-  for (const auto [filter, dense] : {std::pair{volume::Filter::Nearest, false}, std::pair{volume::Filter::Trilinear, false},
+  for (const auto& [filter, dense] : {std::pair{volume::Filter::Nearest, false}, std::pair{volume::Filter::Trilinear, false},
                                      std::pair{volume::Filter::Nearest, true}, std::pair{volume::Filter::Trilinear, true}}) {
     RenderScene scene = testing::empty_scene(4, 4, {0, 0, -10}, {0, 0, 0}, 30, {0, 0, 0});
     scene.materials = {Material{.sigma_s = Rgb(0.3f), .sigma_a = Rgb(0.1f)}};
