@@ -68,6 +68,17 @@ class VolpathWorker final : public Integrator::Worker {
   }
 
  private:
+  // Russian roulette past rr_depth segments: survive with probability min(1, max β/avg r_u)
+  // (pbrt's rule: only paths whose weight has fallen are thinned, so surviving weights never
+  // grow; Mitsuba's cap of 0.95 would let them grow 1.04× per bounce in an albedo-0.99 cloud)
+  bool roulette(PathState& ps, Sampler& sampler) const {
+    if (ps.segments <= m_in.settings.rr_depth) return true;
+    const float q = max_channel(ps.beta / average(ps.r_u));
+    if (q >= 1.0f) return true;
+    if (sampler.get1d() >= q) return false;
+    ps.beta = ps.beta / q;
+    return true;
+  }
   bool allowed(int segments) const { return m_in.settings.max_depth < 0 || segments <= m_in.settings.max_depth; }
   float hero_of(const Rgb& c, int h) const { return c[h]; }
 
@@ -171,7 +182,6 @@ Rgb VolpathWorker::direct(const Vec3f& p, Scatter&& f, Pdf&& pdf, float sky_albe
 
 Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
   ++m_camera;
-  const auto& set = m_in.settings;
   const Media& media = m_in.media;
   PathState ps;
   if (media.chromatic()) ps.hero = int(std::min(sampler.get1d() * 3.0f, 2.0f));
@@ -241,12 +251,7 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
       });
       if (terminated || is_black(ps.beta) || is_black(ps.r_u)) return L;
       if (scattered) {
-        // Russian roulette (Mitsuba's rule: survive with min(max β, 0.95) past rr_depth)
-        if (ps.segments > set.rr_depth) {
-          const float q = std::min(max_channel(ps.beta / average(ps.r_u)), 0.95f);
-          if (sampler.get1d() >= q) return L;
-          ps.beta = ps.beta / q;
-        }
+        if (!roulette(ps, sampler)) return L;
         continue;
       }
     }
@@ -286,11 +291,7 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
     d = bs.wi;
     ps.segments += 1;
     ++m_secondary;
-    if (ps.segments > set.rr_depth) {
-      const float q = std::min(max_channel(ps.beta / average(ps.r_u)), 0.95f);
-      if (sampler.get1d() >= q) return L;
-      ps.beta = ps.beta / q;
-    }
+    if (!roulette(ps, sampler)) return L;
   }
   return L;
 }
