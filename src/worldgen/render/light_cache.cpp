@@ -104,33 +104,59 @@ void SkyQuadrature::weights(size_t gi, const Vec3f& d, Rgb* c) const {
 
 // --- the caches -----------------------------------------------------------------------------
 
-LightCache::Grid LightCache::build(const RenderScene& scene, const volume::RenderVolume& vol, const std::vector<Vec3f>& sigma_t, int r,
-                                   const std::vector<Vec3f>& dirs, const std::vector<size_t>& lights, int channels,
-                                   MemoryBudget& budget, RenderStats& stats, const volume::MarchOptions& mopt) {
+namespace {
+// the samples trilinear lookups anywhere inside a medium voxel can touch: samples sit on
+// every r-th voxel corner, so a voxel lies in exactly one cell and needs its 8 corners
+template <typename GridT>
+std::vector<uint8_t> needed_samples_of(const volume::RenderVolume& vol, const GridT& g) {
+  const int r = std::max(1, int(std::lround(g.cell / float(vol.lattice().voxel))));
+  const Vec3i cells(g.dims.x - 1, g.dims.y - 1, g.dims.z - 1);
+  std::vector<uint8_t> occupied(size_t(cells.x) * size_t(cells.y) * size_t(cells.z), 0);
+  vol.for_each_medium_voxel([&](const Vec3i& c) {
+    const int i = std::min(c.x / r, cells.x - 1), j = std::min(c.y / r, cells.y - 1), k = std::min(c.z / r, cells.z - 1);
+    occupied[(size_t(i) * size_t(cells.y) + size_t(j)) * size_t(cells.z) + size_t(k)] = 1;
+  });
+  std::vector<uint8_t> need(size_t(g.dims.x) * size_t(g.dims.y) * size_t(g.dims.z), 0);
+  for (int i = 0; i < cells.x; ++i)
+    for (int j = 0; j < cells.y; ++j)
+      for (int k = 0; k < cells.z; ++k)
+        if (occupied[(size_t(i) * size_t(cells.y) + size_t(j)) * size_t(cells.z) + size_t(k)])
+          for (int a = 0; a < 8; ++a) need[g.index(i + (a & 1), j + ((a >> 1) & 1), k + ((a >> 2) & 1))] = 1;
+  return need;
+}
+}  // namespace
+
+std::vector<uint8_t> LightCache::needed_samples(const volume::RenderVolume& vol, const Grid& g) { return needed_samples_of(vol, g); }
+
+// samples on voxel corners (every r-th): the faces of piecewise-constant media lie on them,
+// so the blend between two samples never straddles a medium's edge inside a cell
+LightCache::Grid LightCache::layout(const volume::RenderVolume& vol, int r) {
   Grid g;
   const auto& l = vol.lattice();
   g.cell = float(l.voxel * r);
   g.inv_cell = 1.0f / g.cell;
-  // samples on voxel corners (every r-th): the faces of piecewise-constant media lie on
-  // them, so the blend between two samples never straddles a medium's edge inside a cell
   g.origin = Vec3f(l.origin);
   g.dims = {(l.dims.x + r - 1) / r + 1, (l.dims.y + r - 1) / r + 1, (l.dims.z + r - 1) / r + 1};
+  return g;
+}
+
+size_t LightCache::count_needed(const volume::RenderVolume& vol, int r) {
+  const Grid g = layout(vol, r);
+  const auto need = needed_samples_of(vol, g);
+  size_t n = 0;
+  for (uint8_t b : need) n += b;
+  return n;
+}
+
+LightCache::Grid LightCache::build(const RenderScene& scene, const volume::RenderVolume& vol, const std::vector<Vec3f>& sigma_t, int r,
+                                   const std::vector<Vec3f>& dirs, const std::vector<size_t>& lights, int channels,
+                                   MemoryBudget& budget, RenderStats& stats, const volume::MarchOptions& mopt) {
+  Grid g = layout(vol, r);
   g.layers = int(dirs.size() + lights.size());
   g.channels = channels;
   const size_t n = size_t(g.dims.x) * size_t(g.dims.y) * size_t(g.dims.z);
   budget.charge(n * (sizeof(int32_t) + 1), fmt::format("the light cache index of volume \"{}\"", vol.name()));
-  // cells that trilinear lookups anywhere inside a medium voxel can touch: the corners of
-  // every cell its extent overlaps
-  std::vector<uint8_t> need(n, 0);
-  const float half = 0.5f * float(l.voxel) * g.inv_cell;
-  vol.for_each_medium_voxel([&](const Vec3i& c) {
-    const Vec3f q = (Vec3f(l.center(c.x, c.y, c.z)) - g.origin) * g.inv_cell;
-    const auto lo = [&](float x, int dim) { return std::clamp(int(std::floor(x - half)), 0, dim - 2); };
-    const auto hi = [&](float x, int dim) { return std::clamp(int(std::floor(x + half)), 0, dim - 2) + 1; };
-    for (int i = lo(q.x, g.dims.x); i <= hi(q.x, g.dims.x); ++i)
-      for (int j = lo(q.y, g.dims.y); j <= hi(q.y, g.dims.y); ++j)
-        for (int k = lo(q.z, g.dims.z); k <= hi(q.z, g.dims.z); ++k) need[g.index(i, j, k)] = 1;
-  });
+  const std::vector<uint8_t> need = needed_samples(vol, g);
   std::vector<size_t> todo;
   g.slot.assign(n, -1);
   for (size_t c = 0; c < n; ++c)
@@ -171,6 +197,11 @@ LightCache::LightCache(const RenderScene& scene, const std::vector<Vec3f>& sigma
                        const Options& opt, MemoryBudget& budget, RenderStats& stats, const Progress& progress)
     : m_lights(scene.lights.size()) {
   constexpr uint64_t kSunTarget = 400000, kSkyTarget = 40000, kMaxCells = uint64_t(16) << 20;
+  // the sky caches of all volumes share about 4 M rays; a volume gets up to kSkyTarget
+  // samples, fewer in proportion to its media when the scene has several large ones
+  constexpr double kSkyRays = 4.0e6;
+  double all_media = 0.0;
+  for (const auto& vol : scene.volumes) all_media += double(vol->medium_voxel_count());
   if (opt.sky_directions > 0 && !scene.sky.black()) m_quadrature = SkyQuadrature(scene.sky, opt.sky_directions, g_values);
   std::vector<Vec3f> sky_dirs;
   for (size_t k = 0; k < m_quadrature.size(); ++k) sky_dirs.push_back(m_quadrature.direction(k));
@@ -197,12 +228,20 @@ LightCache::LightCache(const RenderScene& scene, const std::vector<Vec3f>& sigma
     // sun: as asked, or about kSunTarget cells over the media (the transmittance toward a
     // light varies smoothly: a few voxels per cell follow it)
     int r = opt.sun_cell > 0 ? opt.sun_cell : std::max(1, int(std::lround(std::cbrt(media / double(kSunTarget)))));
-    if (opt.sun_cell <= 0)
+    if (opt.sun_cell <= 0) {
       while (!fits(r)) ++r;
+      while (!lights.empty() && double(count_needed(*vol, r)) > 1.25 * double(kSunTarget) && r < 64) ++r;
+    }
     m_sun.push_back(lights.empty() ? Grid{} : build(scene, *vol, sigma_t, r, {}, lights, channels, budget, stats, mopt));
     // sky: coarser, since it is a weighted mean over directions
-    int rs = std::max(r, int(std::ceil(std::cbrt(media / double(kSkyTarget)))));
+    const double share = sky_dirs.empty() ? 1.0 : kSkyRays / double(sky_dirs.size()) * media / std::max(all_media, 1.0);
+    const double target = std::max(1000.0, std::min(double(kSkyTarget), share));
+    int rs = std::max(r, int(std::ceil(std::cbrt(media / target))));
     while (!fits(rs)) ++rs;
+    // the estimate counts media voxels; the samples around them are more where the media
+    // are thin or broken: coarsen until the samples themselves fit the target
+    if (!sky_dirs.empty())
+      while (double(count_needed(*vol, rs)) > 1.25 * target && rs < 64) ++rs;
     m_sky.push_back(sky_dirs.empty() ? Grid{} : build(scene, *vol, sigma_t, rs, sky_dirs, {}, channels, budget, stats, mopt));
   }
   progress("light cache", 1.0);

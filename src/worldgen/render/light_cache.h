@@ -115,6 +115,9 @@ class LightCache {
     float w[8];
   };
   bool corners(const Grid& g, const Vec3f& p, Corners& c) const;
+  static Grid layout(const volume::RenderVolume& vol, int r);
+  static std::vector<uint8_t> needed_samples(const volume::RenderVolume& vol, const Grid& g);
+  static size_t count_needed(const volume::RenderVolume& vol, int r);
   Grid build(const RenderScene& scene, const volume::RenderVolume& vol, const std::vector<Vec3f>& sigma_t, int r,
              const std::vector<Vec3f>& dirs, const std::vector<size_t>& lights, int channels, MemoryBudget& budget, RenderStats& stats,
              const volume::MarchOptions& mopt);
