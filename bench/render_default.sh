@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# The default scene at 640 × 360, 4 spp, raycast, on 1 and 2 threads: seconds, rays per
-# second, and the share of the render threads' time spent marching volumes vs in Embree.
+# The default scene at 640 × 360: raycast at 4 spp on 1 and 2 threads (seconds, rays per
+# second, the share of the render threads' time spent marching volumes vs in Embree), and
+# volpath at 16 and 64 spp on 2 threads (seconds; noise as the relative RMSE between two
+# seeds, divided by √2, over the image).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=$(mktemp -d)
@@ -13,9 +15,24 @@ import json, sys
 r = json.load(open(sys.argv[1]))
 t = int(sys.argv[2])
 march = r["volume_march_seconds"] + r["geometry_seconds"]
-print(f"threads {t}: {r['seconds']:.2f} s total ({r['bake_seconds']:.2f} bake, {r['light_cache_seconds']:.2f} light cache, "
+print(f"raycast, threads {t}: {r['seconds']:.2f} s total ({r['bake_seconds']:.2f} bake, {r['light_cache_seconds']:.2f} light cache, "
       f"{r['render_seconds'] - r['light_cache_seconds']:.2f} render), {r['rays']} rays, "
       f"{r['rays'] / r['render_seconds'] / 1e3:.0f} k rays/s; of ray-casting time {100 * r['volume_march_seconds'] / march:.1f} % "
       f"volume marching, {100 * r['geometry_seconds'] / march:.1f} % Embree")
+PY
+done
+for spp in 16 64; do
+  for seed in 1 2; do
+    ./build/apps/cli/worldgen render scenes/default.toml -o "$out/v$seed.exr" --integrator volpath --spp "$spp" --seed "$seed" \
+      --threads 2 --report "$out/v$seed.json" >/dev/null 2>&1
+  done
+  .venv/bin/python - "$out" "$spp" <<'PY'
+import json, sys, numpy as np, OpenImageIO as oiio
+d, spp = sys.argv[1], sys.argv[2]
+a, b = (np.asarray(oiio.ImageBuf(f"{d}/v{s}.exr").get_pixels(oiio.FLOAT), np.float64)[..., :3] for s in (1, 2))
+r = json.load(open(f"{d}/v1.json"))
+noise = np.sqrt(((a - b) ** 2).mean() / 2) / ((a + b) / 2).mean()
+print(f"volpath, 2 threads, {spp} spp: {r['render_seconds']:.1f} s render ({r['seconds']:.1f} s with the bake), "
+      f"{r['rays_per_second'] / 1e6:.2f} M rays/s, relative RMSE noise {noise:.3f}")
 PY
 done

@@ -14,3 +14,5 @@ echo "== bake (items_per_second = lattice voxels/s)"
 echo "== default scene: worldgen build (wall seconds, peak resident memory)"
 bash bench/default_scene.sh
 echo "== default scene render"; bash bench/render_default.sh
+echo "== volpath against Mitsuba 3 on the benchmark cumulus (time to equal error; ~15 min)"
+.venv/bin/python bench/volpath_vs_mitsuba.py

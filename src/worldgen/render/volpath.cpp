@@ -83,7 +83,12 @@ class VolpathWorker final : public Integrator::Worker {
   float hero_of(const Rgb& c, int h) const { return c[h]; }
 
   // ratio-tracking transmittance toward a light; updates r_l and r_u as pbrt's SampleLd
-  Rgb transmittance(const Vec3f& p, const Vec3f& dir, float dist, int32_t water, int hero, Sampler& sampler, Rgb& r_l, Rgb& r_u);
+  Rgb transmittance(const Vec3f& p, const Vec3f& dir, float dist, int32_t water, int hero, Sampler& sampler, Rgb& r_l, Rgb& r_u,
+                    bool surfaces = true);
+  // the sun seen from under a flat water surface: the one refracted connection
+  bool refracted_sun(const Light& l, int32_t water, Vec3f& w_inside, float& factor) const;
+  Rgb transmittance_through_water(const Vec3f& p, const Vec3f& w_inside, const Vec3f& w_sun, int32_t water, int hero, Sampler& sampler,
+                                  Rgb& r_l, Rgb& r_u);
   // next-event estimation from a medium point (phase) or a surface point (bsdf)
   // next-event estimation toward one emitter, chosen in proportion to its unoccluded
   // contribution (each delta light: its irradiance × the scattering toward it; the sky: its
@@ -102,10 +107,32 @@ class VolpathWorker final : public Integrator::Worker {
 
 std::unique_ptr<Integrator::Worker> VolpathIntegrator::make_worker() const { return std::make_unique<VolpathWorker>(*this); }
 
+bool VolpathWorker::refracted_sun(const Light& l, int32_t water, Vec3f& w_inside, float& factor) const {
+  if (l.kind != Light::Kind::Sun || l.direction.y <= 0.0f) return false;
+  const float n = m_s.materials[size_t(water)].ior, cos_s = l.direction.y;
+  const float hx = l.direction.x / n, hz = l.direction.z / n, cos_w = std::sqrt(std::max(0.0f, 1.0f - hx * hx - hz * hz));
+  w_inside = normalize(Vec3f(hx, cos_w, hz));
+  // Fresnel transmission, and the beam's cross-section: its irradiance grows by cos θ_s / cos θ_w
+  factor = (1.0f - fresnel_dielectric(cos_s, n)) * cos_s / cos_w;
+  return true;
+}
+
+Rgb VolpathWorker::transmittance_through_water(const Vec3f& p, const Vec3f& w_inside, const Vec3f& w_sun, int32_t water, int hero,
+                                               Sampler& sampler, Rgb& r_l, Rgb& r_u) {
+  // up through the water to its surface, which must be the first thing met and flat there
+  const SurfaceInteraction si = find_surface(m_s, p, w_inside, 0.0f, kInf, true, m_in.media.filter());
+  if (!si.hit() || !si.water || std::fabs(si.n.y) < 0.99f) return {};
+  const Rgb t1 = transmittance(p, w_inside, si.t, water, hero, sampler, r_l, r_u, false);
+  if (is_black(t1)) return {};
+  // and on to the sun in the open
+  const Vec3f q = si.p + Vec3f(0.0f, si.offset, 0.0f);
+  return t1 * transmittance(q, w_sun, kInf, -1, hero, sampler, r_l, r_u);
+}
+
 Rgb VolpathWorker::transmittance(const Vec3f& p, const Vec3f& dir, float dist, int32_t water, int hero, Sampler& sampler, Rgb& r_l,
-                                 Rgb& r_u) {
+                                 Rgb& r_u, bool surfaces) {
   ++m_shadow;
-  if (surface_between(m_s, p, dir, dist, water >= 0, m_in.media.filter())) return {};
+  if (surfaces && surface_between(m_s, p, dir, dist, water >= 0, m_in.media.filter())) return {};
   Rgb T(1.0f);
   m_tracker.track(p, dir, dist, water, sampler, [&](float, const Vec3f& x, float sigma_maj) {
     const MediumPoint mp = m_tracker.at(x, water);
@@ -137,8 +164,17 @@ Rgb VolpathWorker::direct(const Vec3f& p, Scatter&& f, Pdf&& pdf, float sky_albe
   float dist[kMaxLights];
   Rgb fl[kMaxLights];
   float total = 0.0f;
+  bool refracted[kMaxLights] = {};
   for (size_t i = 0; i < nl; ++i) {
     light_at(m_s.lights[i], p, dirs[i], E[i], dist[i]);
+    // under water the sun arrives along its refracted direction (a flat surface has one)
+    float factor;
+    Vec3f w_inside;
+    if (ps.water >= 0 && refracted_sun(m_s.lights[i], ps.water, w_inside, factor)) {
+      dirs[i] = w_inside;
+      E[i] = E[i] * factor;
+      refracted[i] = true;
+    }
     fl[i] = f(dirs[i]);
     w[i] = luminance(E[i] * fl[i]);
     total += w[i];
@@ -162,7 +198,8 @@ Rgb VolpathWorker::direct(const Vec3f& p, Scatter&& f, Pdf&& pdf, float sky_albe
   Rgb r_l(1.0f), r_u(1.0f);
   if (pick < nl) {
     // a delta light: no MIS
-    const Rgb T = transmittance(p, dirs[pick], dist[pick], ps.water, ps.hero, sampler, r_l, r_u);
+    const Rgb T = refracted[pick] ? transmittance_through_water(p, dirs[pick], m_s.lights[pick].direction, ps.water, ps.hero, sampler, r_l, r_u)
+                                  : transmittance(p, dirs[pick], dist[pick], ps.water, ps.hero, sampler, r_l, r_u);
     if (is_black(T)) return {};
     return ps.beta * E[pick] * T * fl[pick] / (p_select * average(ps.r_u * r_l));
   }

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <worldgen/core/parallel.h>
+#include <worldgen/render/bsdf.h>
 #include <worldgen/render/phase.h>
 #include <worldgen/render/test_scenes.h>
 
@@ -162,6 +163,66 @@ TEST(Volpath, SameImageWithOneAndTwoThreads) {
   const auto a = run(1), b = run(2);
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(float)));
+}
+
+}  // namespace
+}  // namespace wg::render
+
+namespace wg::render {
+namespace {
+
+// A flat lake: rock below y = 0, water up to y = D, air above (densities linear in y so both
+// iso-surfaces are exact planes).
+class Lake final : public model::Field {
+ public:
+  Lake(double depth, double voxel) : m_d(depth), m_v(voxel) {}
+  model::BlockClass classify(const Box3d&, model::VoxelSample&) const override { return model::BlockClass::Mixed; }
+  void sample_block(const model::Block& b, model::VoxelSample* out) const override {
+    for (int i = 0; i < model::kBlockDim; ++i)
+      for (int j = 0; j < model::kBlockDim; ++j)
+        for (int k = 0; k < model::kBlockDim; ++k) {
+          const double y = b.first.y + j * b.voxel;
+          const double rock = std::clamp(0.5 - y / m_v, 0.0, 1.0), water = std::clamp(0.5 + (m_d - y) / m_v, 0.0, 1.0);
+          model::VoxelSample& s = out[model::block_index(i, j, k)];
+          if (rock > 0) s = {float(rock), int32_t(model::ElementType::Rock), 0};
+          else if (water > 0) s = {float(water), int32_t(model::ElementType::Water), 1};
+          else s = {};
+        }
+  }
+
+ private:
+  double m_d, m_v;
+};
+
+TEST(Volpath, TheSunLightsALakeBedThroughItsSurface) {
+  // black sky, looking straight down at a lake bed of albedo ρ under depth D: the bed gets
+  // E·(1 − F(θ_s))·cos θ_s·e^{−σ_a D / cos θ_w} (Snell: sin θ_w = sin θ_s / n), and is seen
+  // through (1 − F0)·e^{−σ_a D} with the radiance's 1/n² on leaving the denser medium
+  const double D = 2.0, n = 1.333, a = 0.3, rho = 0.6;
+  const Lake lake(D, 0.25);
+  const auto baked = testing::bake_field(lake, {{-12, -2, -12}, {12, 4, 12}}, 0.25);
+  for (const double elevation : {90.0, 50.0}) {
+    const double th = radians(90.0 - elevation), cos_s = std::cos(th), sin_w = std::sin(th) / n, cos_w = std::sqrt(1 - sin_w * sin_w);
+    RenderScene s = testing::empty_scene(8, 8, {0.1f, 10.0f, 0.1f}, {0.1f, 0.0f, 0.10001f}, 2.0f, {0, 0, 0});
+    s.materials = {Material{.color = Rgb(float(rho))}, Material{.kd = 0.0f, .kt = 1.0f, .ior = float(n), .sigma_s = Rgb(0.0f),
+                                                               .sigma_a = Rgb(float(a))}};
+    s.lights = {Light{.kind = Light::Kind::Sun, .direction = Vec3f(Vec3d(std::sin(th), cos_s, 0.0)), .power = {1, 1, 1}}};
+    s.volumes.push_back(std::make_unique<volume::RenderVolume>(*baked));
+    s.geometry->commit();
+    RenderStats st;
+    const Film f = render(s, {.integrator = "volpath", .spp = 256, .max_depth = -1}, st);
+    const float Fs = fresnel_dielectric(float(cos_s), float(n));
+    const double F0 = ((n - 1) / (n + 1)) * ((n - 1) / (n + 1));
+    const double expect = rho / kPi * (1 - double(Fs)) * cos_s * std::exp(-a * D / cos_w) * (1 - F0) * std::exp(-a * D) / (n * n);
+    double sum = 0, sum2 = 0;
+    for (int i = 0; i < 64; ++i) {
+      const double v = f.rgb[size_t(i) * 3];
+      sum += v;
+      sum2 += v * v;
+    }
+    const double mean = sum / 64, se = std::sqrt(std::max(sum2 / 64 - mean * mean, 0.0) / 64);
+    EXPECT_NEAR(mean, expect, 4 * se + 0.01 * expect) << "sun elevation " << elevation;
+  }
 }
 
 }  // namespace
