@@ -176,7 +176,7 @@ def main():
     cam_rays = last["camera_rays"]
     print(f"our last render: {last['rays_per_second'] / 1e6:.2f} M rays/s, {last['tracking_steps'] / cam_rays:.1f} tracking steps "
           f"and {last['scatter_events'] / cam_rays:.2f} scattering events per camera ray, "
-          f"{100 * last['null_collisions'] / max(last['tracking_steps'], 1):.1f} % of tracking steps null collisions, "
+          f"majorant tightness (mean σ_t/σ̄ at tentative collisions) {last['majorant_tightness']:.3f}, "
           f"{last['majorant_segments'] / cam_rays:.1f} majorant segments per camera ray")
 
 

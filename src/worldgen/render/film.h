@@ -25,7 +25,8 @@ struct RenderStats {
   uint64_t scatter_events = 0;   ///< real collisions in media that scattered
   uint64_t surface_events = 0;   ///< surface bounces
   uint64_t tracking_steps = 0;   ///< tentative collisions (delta and ratio tracking)
-  uint64_t null_collisions = 0;  ///< of which null (the majorant's slack)
+  uint64_t null_collisions = 0;  ///< free-flight collisions that were null (the majorant's slack)
+  double tightness_sum = 0;      ///< Σ σ_t/σ̄ over tentative collisions: / tracking_steps = majorant tightness
   uint64_t majorant_segments = 0;
   uint64_t memory_bytes = 0;     ///< caches, majorants and film, counted against the budget
   uint64_t rays() const { return camera_rays + shadow_rays + secondary_rays + cache_rays; }

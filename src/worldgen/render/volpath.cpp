@@ -64,6 +64,7 @@ class VolpathWorker final : public Integrator::Worker {
     st.surface_events += m_bounces;
     st.tracking_steps += m_tracker.counters.steps;
     st.null_collisions += m_nulls;
+    st.tightness_sum += m_tightness;
     st.majorant_segments += m_tracker.counters.segments;
   }
 
@@ -103,6 +104,7 @@ class VolpathWorker final : public Integrator::Worker {
   MediaTracker m_tracker;
   float m_sky_luminance = 0.0f;
   uint64_t m_camera = 0, m_shadow = 0, m_secondary = 0, m_scatters = 0, m_bounces = 0, m_nulls = 0;
+  double m_tightness = 0.0;  // Σ σ_t/σ̄ (hero channel) over every tentative collision
 };
 
 std::unique_ptr<Integrator::Worker> VolpathIntegrator::make_worker() const { return std::make_unique<VolpathWorker>(*this); }
@@ -140,7 +142,7 @@ Rgb VolpathWorker::transmittance(const Vec3f& p, const Vec3f& dir, float dist, i
     // ratio tracking with the majorant as the sampling density (pdf = T_maj·σ̄, T_maj cancels)
     T = T * sigma_n / sigma_maj;
     r_u = r_u * sigma_n / sigma_maj;
-    if (sigma_n[hero] < sigma_maj) ++m_nulls;
+    m_tightness += double(mp.sigma_t()[hero] / sigma_maj);
     // Russian roulette once the estimate is small
     const Rgb Tr = T / average(r_l + r_u);
     if (max_channel(Tr) < 0.05f) {
@@ -234,6 +236,7 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
       const int h = ps.hero;
       m_tracker.track(o, d, tmax, ps.water, sampler, [&](float, const Vec3f& p, float sigma_maj) {
         const MediumPoint mp = m_tracker.at(p, ps.water);
+        m_tightness += double(mp.sigma_t()[h] / sigma_maj);
         // emission σ_a·L_e, estimated at every tentative collision
         if (allowed(ps.segments) && !is_black(mp.emission)) L += ps.beta * mp.emission / (sigma_maj * average(ps.r_u));
         const float p_absorb = hero_of(mp.sigma_a, h) / sigma_maj, p_scatter = hero_of(mp.sigma_s, h) / sigma_maj;

@@ -47,11 +47,12 @@ std::string RenderReport::to_json() const {
       "  \"render_seconds\": {:.3f},\n  \"light_cache_seconds\": {:.3f},\n  \"rays\": {},\n  \"rays_per_second\": {:.0f},\n"
       "  \"camera_rays\": {},\n  \"shadow_rays\": {},\n  \"secondary_rays\": {},\n  \"light_cache_rays\": {},\n"
       "  \"volume_march_seconds\": {:.3f},\n  \"geometry_seconds\": {:.3f},\n  \"scatter_events\": {},\n  \"surface_events\": {},\n"
-      "  \"tracking_steps\": {},\n  \"null_collisions\": {},\n  \"majorant_segments\": {},\n  \"render_memory_bytes\": {}\n}}\n",
+      "  \"tracking_steps\": {},\n  \"null_collisions\": {},\n  \"majorant_tightness\": {:.4f},\n  \"majorant_segments\": {},\n  \"render_memory_bytes\": {}\n}}\n",
       scene, image, integrator, width, height, spp, spp_asked, time_limit, stats.interrupted ? "true" : "false", stats.passes, seconds,
       bake_seconds, setup_seconds, stats.seconds, stats.cache_seconds, rays(), rays_per_second(), stats.camera_rays, stats.shadow_rays,
       stats.secondary_rays, stats.cache_rays, stats.volume_seconds, stats.geometry_seconds, stats.scatter_events, stats.surface_events,
-      stats.tracking_steps, stats.null_collisions, stats.majorant_segments, stats.memory_bytes);
+      stats.tracking_steps, stats.null_collisions,
+      stats.tracking_steps > 0 ? stats.tightness_sum / double(stats.tracking_steps) : 0.0, stats.majorant_segments, stats.memory_bytes);
 }
 
 render::RenderScene make_render_scene(const Scene& scene, const World& world) {
