@@ -20,51 +20,16 @@
 
 #include <gtest/gtest.h>
 
+#include <worldgen/render/test_chi_square.h>
+
 #include <worldgen/core/rng.h>
 
 namespace wg::render {
 namespace {
 
-// ---- chi-square goodness of fit (Mitsuba's chi2.py). The same few lines are in each of the
-// render/{phase,bsdf,sky,sampling}_test.cpp files: they share no header. ----
-struct ChiSquare {
-  double stat = 0;
-  int dof = 0;
-};
-
-/// Pearson's statistic; bins expecting fewer than 5 are pooled into one; a count in a bin
-/// expecting exactly 0 makes the statistic infinite.
-ChiSquare chi_square(const std::vector<double>& observed, const std::vector<double>& expected) {
-  ChiSquare r;
-  double pooled_o = 0, pooled_e = 0;
-  int bins = 0;
-  for (size_t i = 0; i < observed.size(); ++i) {
-    if (expected[i] <= 0.0) {
-      if (observed[i] > 0.0) r.stat = std::numeric_limits<double>::infinity();
-    } else if (expected[i] < 5.0) {
-      pooled_o += observed[i];
-      pooled_e += expected[i];
-    } else {
-      r.stat += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
-      ++bins;
-    }
-  }
-  if (pooled_e > 0.0) {
-    r.stat += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e;
-    ++bins;
-  }
-  r.dof = bins - 1;
-  return r;
-}
-
-/// The chi-square statistic exceeded with probability 1e-4 under the null hypothesis
-/// (Wilson–Hilferty: (X/k)^{1/3} is nearly normal with mean 1 − 2/(9k), variance 2/(9k)).
-double chi_square_threshold(int dof) {
-  constexpr double kZ = 3.719016485455709;  // standard normal quantile 1 − 1e-4
-  const double k = double(dof), a = 2.0 / (9.0 * k);
-  return k * std::pow(1.0 - a + kZ * std::sqrt(a), 3.0);
-}
-// ----
+using testing::chi_square;
+using testing::chi_square_threshold;
+using testing::ChiSquare;
 
 constexpr double kZTwoSided = 3.890591886;  // |z| exceeded with probability 1e-4
 
@@ -199,7 +164,7 @@ TEST(Bsdf, SamplingFitsPdfByChiSquareAndWeightIsEvalOverPdf) {
   constexpr size_t kN = 400000;
   uint64_t seed = 1000;
   for (const LobeCase& lc : lobe_cases()) {
-    SCOPED_TRACE(testing::Message() << lc.name << " at θo = " << lc.theta_o_deg << "°" << (lc.back_side ? " (back)" : ""));
+    SCOPED_TRACE(::testing::Message() << lc.name << " at θo = " << lc.theta_o_deg << "°" << (lc.back_side ? " (back)" : ""));
     const Vec3d nf = lc.back_side ? -lc.normal : lc.normal;
     const Basis b = basis_around(nf);
     const Vec3d wo = spherical(b, lc.theta_o_deg * kPi / 180.0, 0.7);
@@ -280,7 +245,7 @@ TEST(Bsdf, SamplingFitsPdfByChiSquareAndWeightIsEvalOverPdf) {
 
 TEST(Bsdf, DirectionalAlbedoConservesEnergy) {
   for (const LobeCase& lc : lobe_cases()) {
-    SCOPED_TRACE(testing::Message() << lc.name << " at θo = " << lc.theta_o_deg << "°");
+    SCOPED_TRACE(::testing::Message() << lc.name << " at θo = " << lc.theta_o_deg << "°");
     const Vec3d nf = lc.back_side ? -lc.normal : lc.normal;
     const Basis b = basis_around(nf);
     const Vec3d wo = spherical(b, lc.theta_o_deg * kPi / 180.0, 0.7);
@@ -318,7 +283,7 @@ double rad(double deg) { return deg * kPi / 180.0; }
 
 TEST(Bsdf, FresnelAtNormalIncidenceBrewsterAndGeneralAngles) {
   for (const double n : {1.333, 1.5}) {
-    SCOPED_TRACE(testing::Message() << "n = " << n);
+    SCOPED_TRACE(::testing::Message() << "n = " << n);
     const double f0 = ((n - 1.0) / (n + 1.0)) * ((n - 1.0) / (n + 1.0));  // 0.02037 / 0.04
     EXPECT_NEAR(double(fresnel_dielectric(1.0f, float(n))), f0, 1e-6);
     EXPECT_NEAR(double(fresnel_dielectric(1.0f, float(1.0 / n))), f0, 1e-6) << "from the dense side";
@@ -342,7 +307,7 @@ TEST(Bsdf, FresnelAtNormalIncidenceBrewsterAndGeneralAngles) {
 TEST(Bsdf, TotalInternalReflectionPastTheCriticalAngle) {
   for (const double n : {1.333, 1.5}) {
     const double crit = std::asin(1.0 / n);  // 48.6° / 41.8°
-    SCOPED_TRACE(testing::Message() << "n = " << n << ", θc = " << crit * 180.0 / kPi << "°");
+    SCOPED_TRACE(::testing::Message() << "n = " << n << ", θc = " << crit * 180.0 / kPi << "°");
     for (const double extra_deg : {0.05, 1.0, 10.0, 30.0, 47.0}) {
       const double th = crit + rad(extra_deg);
       if (th >= 0.5 * kPi) continue;
@@ -389,7 +354,7 @@ TEST(Bsdf, DielectricChoosesReflectionWithProbabilityFresnelAndObeysSnell) {
   uint64_t seed = 77;
   for (const DielectricCase dc : {DielectricCase{60, false, 0}, DielectricCase{30, true, 0}, DielectricCase{45, false, 0.3f},
                                   DielectricCase{10, true, 0.3f}}) {
-    SCOPED_TRACE(testing::Message() << "θo = " << dc.theta_deg << (dc.inside ? " inside" : " outside") << ", kd = " << dc.kd);
+    SCOPED_TRACE(::testing::Message() << "θo = " << dc.theta_deg << (dc.inside ? " inside" : " outside") << ", kd = " << dc.kd);
     Material m = material(dc.kd, {0.8f, 0.8f, 0.8f}, 0, 32);
     m.kt = 0.6f;
     m.ior = float(ior);

@@ -312,29 +312,5 @@ Rgb LightCache::sky_cell(size_t volume, int32_t slot, const Rgb* cw) const {
   return L;
 }
 
-Rgb LightCache::sky(size_t volume, const Rgb* cw, const Vec3f& p) const {
-  const Grid& g = m_sky[volume];
-  Corners c;
-  if (!corners(g, p, c)) return {};
-  const size_t K = size_t(g.layers), per = K * size_t(g.channels);
-  // blend the K transmittances of the eight corners, then weigh them
-  float blend[3 * 256];
-  std::fill(blend, blend + per, 0.0f);
-  for (int a = 0; a < 8; ++a) {
-    const float w = c.w[a];
-    if (c.idx[a] == size_t(-1)) {
-      for (size_t x = 0; x < per; ++x) blend[x] += w;
-      continue;
-    }
-    const float* t = g.t.data() + c.idx[a] * per;
-    for (size_t x = 0; x < per; ++x) blend[x] += w * t[x];
-  }
-  Rgb L{};
-  if (g.channels == 1)
-    for (size_t k = 0; k < K; ++k) L += cw[k] * blend[k];
-  else
-    for (size_t k = 0; k < K; ++k) L += cw[k] * Rgb(blend[3 * k], blend[3 * k + 1], blend[3 * k + 2]);
-  return L;
-}
 
 }  // namespace wg::render

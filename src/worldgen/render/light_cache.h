@@ -85,8 +85,6 @@ class LightCache {
              MemoryBudget& budget, RenderStats& stats, const Progress& progress);
   /// @brief Transmittance toward light l at world point p in volume v.
   Rgb sun(size_t volume, size_t light, const Vec3f& p) const;
-  /// @brief Σ_k c_k·T_k(p): the in-scattered sky radiance per unit σ_s·phase-normalised weight.
-  Rgb sky(size_t volume, const Rgb* c, const Vec3f& p) const;
   /// @brief The cells and trilinear weights of a sky lookup at p (slot −1: a cell outside
   /// the media, fully transparent); false where volume v has no sky cache.
   struct SkyCorners {

@@ -145,26 +145,5 @@ MediumPoint MediaTracker::at(const Vec3f& p, int32_t water) const {
   return mp;
 }
 
-bool MediaTracker::any(const Vec3f& o, const Vec3f& d, float tmax, int32_t water) const {
-  if (water >= 0) return true;
-  for (uint32_t v : m_media.cloud_volumes()) {
-    const Box3d b = m_media.scene().volumes[v]->bounds();
-    float t0 = 0.0f, t1 = tmax;
-    bool hit = true;
-    for (int a = 0; a < 3 && hit; ++a) {
-      if (d[a] == 0.0f) {
-        hit = o[a] >= float(b.lo[a]) && o[a] <= float(b.hi[a]);
-        continue;
-      }
-      float ta = (float(b.lo[a]) - o[a]) / d[a], tb = (float(b.hi[a]) - o[a]) / d[a];
-      if (ta > tb) std::swap(ta, tb);
-      t0 = std::max(t0, ta);
-      t1 = std::min(t1, tb);
-      hit = t0 <= t1;
-    }
-    if (hit) return true;
-  }
-  return false;
-}
 
 }  // namespace wg::render

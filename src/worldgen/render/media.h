@@ -98,8 +98,6 @@ class MediaTracker {
 
   /// @brief The media at world point p (on a ray being tracked).
   MediumPoint at(const Vec3f& p, int32_t water) const;
-  /// @brief Whether any medium lies along the ray (a majorant or water).
-  bool any(const Vec3f& o, const Vec3f& d, float tmax, int32_t water) const;
 
   TrackingCounters counters;
 

@@ -15,51 +15,16 @@
 
 #include <gtest/gtest.h>
 
+#include <worldgen/render/test_chi_square.h>
+
 #include <worldgen/core/rng.h>
 
 namespace wg::render {
 namespace {
 
-// ---- chi-square goodness of fit (Mitsuba's chi2.py). The same few lines are in each of the
-// render/{phase,bsdf,sky,sampling}_test.cpp files: they share no header. ----
-struct ChiSquare {
-  double stat = 0;
-  int dof = 0;
-};
-
-/// Pearson's statistic; bins expecting fewer than 5 are pooled into one; a count in a bin
-/// expecting exactly 0 makes the statistic infinite.
-ChiSquare chi_square(const std::vector<double>& observed, const std::vector<double>& expected) {
-  ChiSquare r;
-  double pooled_o = 0, pooled_e = 0;
-  int bins = 0;
-  for (size_t i = 0; i < observed.size(); ++i) {
-    if (expected[i] <= 0.0) {
-      if (observed[i] > 0.0) r.stat = std::numeric_limits<double>::infinity();
-    } else if (expected[i] < 5.0) {
-      pooled_o += observed[i];
-      pooled_e += expected[i];
-    } else {
-      r.stat += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
-      ++bins;
-    }
-  }
-  if (pooled_e > 0.0) {
-    r.stat += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e;
-    ++bins;
-  }
-  r.dof = bins - 1;
-  return r;
-}
-
-/// The chi-square statistic exceeded with probability 1e-4 under the null hypothesis
-/// (Wilson–Hilferty: (X/k)^{1/3} is nearly normal with mean 1 − 2/(9k), variance 2/(9k)).
-double chi_square_threshold(int dof) {
-  constexpr double kZ = 3.719016485455709;  // standard normal quantile 1 − 1e-4
-  const double k = double(dof), a = 2.0 / (9.0 * k);
-  return k * std::pow(1.0 - a + kZ * std::sqrt(a), 3.0);
-}
-// ----
+using testing::chi_square;
+using testing::chi_square_threshold;
+using testing::ChiSquare;
 
 constexpr int kThetaBins = 36, kPhiBins = 24;  // 5° × 15° cells around d
 constexpr size_t kSamples = 1000000;
@@ -148,7 +113,7 @@ TEST(Phase, ClosedFormCdfIsTheIntegralOfTheDensity) {
   // The expected counts rest on hg_cdf: check its ends and its derivative (2π·p) here, so the
   // chi-square below compares the sampler with the SPEC's density and nothing else.
   for (const double g : {0.0, 0.3, 0.85, -0.5}) {
-    SCOPED_TRACE(testing::Message() << "g = " << g);
+    SCOPED_TRACE(::testing::Message() << "g = " << g);
     EXPECT_NEAR(hg_cdf(-1.0, g), 0.0, 1e-12);
     EXPECT_NEAR(hg_cdf(1.0, g), 1.0, 1e-12);
     for (const double x : {-0.9, -0.3, 0.0, 0.5, 0.95}) {
@@ -161,7 +126,7 @@ TEST(Phase, ClosedFormCdfIsTheIntegralOfTheDensity) {
 TEST(Phase, HenyeyGreensteinMatchesTheSpecFormulaAndIsNormalised) {
   for (const Case& cs : kCases) {
     const double g = double(cs.g);
-    SCOPED_TRACE(testing::Message() << "g = " << g);
+    SCOPED_TRACE(::testing::Message() << "g = " << g);
     // hand-checked points: forward (1 + g)/(4π(1 − g)²), backward (1 − g)/(4π(1 + g)²)
     EXPECT_NEAR(double(henyey_greenstein(1.0f, cs.g)), (1.0 + g) / (4.0 * kPi * (1.0 - g) * (1.0 - g)),
                 1e-5 * hg_density(1.0, g));
@@ -186,7 +151,7 @@ TEST(Phase, HenyeyGreensteinMatchesTheSpecFormulaAndIsNormalised) {
 TEST(Phase, SamplingFitsTheDensityByChiSquare) {
   uint64_t seed = 11;
   for (const Case& cs : kCases) {
-    SCOPED_TRACE(testing::Message() << "g = " << cs.g);
+    SCOPED_TRACE(::testing::Message() << "g = " << cs.g);
     const HgRun r = run_hg(cs.d, cs.g, kSamples, ++seed);
     const ChiSquare c = chi_square(r.counts, hg_expected(double(cs.g), kSamples));
     const double thr = chi_square_threshold(c.dof);
@@ -209,7 +174,7 @@ TEST(Phase, ChiSquareRejectsTheOppositeSignConvention) {
   uint64_t seed = 101;
   for (const Case& cs : kCases) {
     if (cs.g == 0.0f) continue;
-    SCOPED_TRACE(testing::Message() << "g = " << cs.g);
+    SCOPED_TRACE(::testing::Message() << "g = " << cs.g);
     const size_t n = 200000;
     const HgRun r = run_hg(cs.d, -cs.g, n, ++seed);
     const ChiSquare c = chi_square(r.counts, hg_expected(double(cs.g), n));

@@ -260,7 +260,7 @@ class SurfaceSearch {
       m_solid = 0.0f;
       m_water_f = m_inside ? 1.0f : 0.0f;
     } else {
-      Impl_fields(point(t), m_solid, m_water_f);
+      sample_fields(point(t), m_solid, m_water_f);
     }
     m_primed = true;
   }
@@ -285,7 +285,7 @@ class SurfaceSearch {
   /// `hit` is filled.
   bool advance(float t, SurfaceCrossing& hit, const Vec3f& world_dir) {
     float s, w;
-    Impl_fields(point(t), s, w);
+    sample_fields(point(t), s, w);
     const bool solid_in = m_solid < 0.5f && s >= 0.5f;
     const bool water_x = m_water && (m_inside ? (m_water_f >= 0.5f && w < 0.5f) : (m_water_f < 0.5f && w >= 0.5f));
     if (solid_in || water_x) {
@@ -299,11 +299,11 @@ class SurfaceSearch {
   }
 
  private:
-  void Impl_fields(const Vec3n& q, float& s, float& w) const { RenderVolume::Impl::fields(m_a, q, s, w); }
+  void sample_fields(const Vec3n& q, float& s, float& w) const { RenderVolume::Impl::fields(m_a, q, s, w); }
 
   float field_of(SurfaceKind kind, float t) const {
     float s, w;
-    Impl_fields(point(t), s, w);
+    sample_fields(point(t), s, w);
     return kind == SurfaceKind::Solid ? s : w;
   }
 
