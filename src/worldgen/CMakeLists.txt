@@ -32,8 +32,9 @@ wg_library(geometry
   PUBLIC wg_core
   PRIVATE embree)
 wg_library(render
-  SOURCES render/camera.cpp render/sampling.cpp render/sky.cpp render/bsdf.cpp render/surfaces.cpp render/light_cache.cpp
+  SOURCES render/camera.cpp render/sampling.cpp render/sky.cpp render/hosek_wilkie.cpp render/hosek_wilkie_data.cpp render/bsdf.cpp render/surfaces.cpp render/light_cache.cpp
           render/media.cpp render/integrator.cpp render/raycast.cpp render/volpath.cpp
+          render/solar_position.cpp render/tonemap.cpp
   PUBLIC wg_geometry wg_volume wg_core
   PRIVATE TBB::tbb)
 wg_library(scene

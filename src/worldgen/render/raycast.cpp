@@ -190,7 +190,7 @@ Rgb RaycastWorker::trace(const Vec3f& o, const Vec3f& d, int depth, float tmin, 
   Rgb L{}, T(1.0f);
   if (!m_segs.empty()) integrate_media(volumes_with_media, o, d, t_end, material < 0, depth, L, T);
   if (max_channel(T) <= kOpaque) return L;
-  if (material < 0) return L + s.sky.radiance(d) * T;
+  if (material < 0) return L + (s.sky.radiance(d) + s.sky.sun_disc(d)) * T;
   return L + shade(o + d * t_end, normal, d, material, depth, offset, water_surface, inside_water, sampler) * T;
 }
 

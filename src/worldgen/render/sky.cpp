@@ -22,7 +22,50 @@ void uv_of(const Vec3f& d, float& u, float& v) {
 Sky::Sky(const Rgb& zenith, const Rgb& horizon) : m_zenith(zenith), m_horizon(horizon) {
   m_black = is_black(zenith) && is_black(horizon);
   m_uniform = zenith == horizon;
-  // tabulate the mean luminance of each bin (4 × 4 points) for importance sampling
+  tabulate();
+}
+
+Sky::Sky(const PhysicalSky& p) : m_physical(true) {
+  m_sun_dir = normalize(p.sun_direction);
+  const float elevation = std::asin(std::clamp(m_sun_dir.y, -1.0f, 1.0f));
+  m_model.emplace(p.turbidity, p.ground_albedo, std::max(elevation, 0.0f));
+  // below the horizon the model does not hold: its elevation-0 sky, fading through twilight
+  const float dim = elevation >= 0.0f ? 1.0f : std::exp(elevation / (2.0f * kPiF / 180.0f));
+  m_sky_scale = p.sky_scale * dim;
+  m_sun_visible = elevation > 0.0f && p.sun_scale > 0.0f;
+  if (m_sun_visible) {
+    m_sun_irradiance = HosekWilkie::sun_irradiance(p.turbidity, elevation) * p.sun_scale;
+    m_sun_disc = m_sun_irradiance / float(HosekWilkie::sun_solid_angle());
+    m_sun_cos = float(std::cos(0.5 * HosekWilkie::kSunDiameterDeg * M_PI / 180.0));
+  }
+  // the ground below the horizon: E_sky on a horizontal plane (a 64 × 16 quadrature of the
+  // upper hemisphere in equal-area bands) plus the sun's, reflected by a Lambertian albedo
+  Rgb e_sky;
+  constexpr int kPhi = 64, kBands = 16;
+  for (int j = 0; j < kBands; ++j)
+    for (int i = 0; i < kPhi; ++i) {
+      // cosine-weighted: cos θ = sqrt(u) gives E = π · mean(L)
+      const float u = (float(j) + 0.5f) / kBands, ph = 2.0f * kPiF * (float(i) + 0.5f) / kPhi;
+      const float c = std::sqrt(u), s = std::sqrt(1.0f - u);
+      e_sky += physical_radiance(Vec3f(s * std::cos(ph), c, s * std::sin(ph)));
+    }
+  e_sky = e_sky * (kPiF / float(kPhi * kBands));
+  m_ground = p.ground_albedo * kInvPiF * (e_sky + m_sun_irradiance * std::max(m_sun_dir.y, 0.0f));
+  m_zenith = physical_radiance(Vec3f(0, 1, 0));
+  m_horizon = m_ground;
+  m_black = p.sky_scale <= 0.0f;
+  m_uniform = false;
+  tabulate();
+}
+
+Rgb Sky::physical_radiance(const Vec3f& d) const {
+  if (d.y < 0.0f) return m_ground;
+  const float gamma = std::acos(std::clamp(dot(d, m_sun_dir), -1.0f, 1.0f));
+  return m_model->radiance(d.y, gamma) * m_sky_scale;
+}
+
+void Sky::tabulate() {
+  // the mean luminance of each bin (4 × 4 points) for importance sampling
   std::vector<float> w(kNu * kNv);
   for (size_t j = 0; j < kNv; ++j)
     for (size_t i = 0; i < kNu; ++i) {
@@ -34,11 +77,6 @@ Sky::Sky(const Rgb& zenith, const Rgb& horizon) : m_zenith(zenith), m_horizon(ho
       w[j * kNu + i] = sum / 16.0f;
     }
   m_dist = Distribution2D(w, kNu, kNv);
-}
-
-Rgb Sky::radiance(const Vec3f& d) const {
-  const float t = std::sqrt(std::clamp(d.y, 0.0f, 1.0f));
-  return m_horizon * (1.0f - t) + m_zenith * t;
 }
 
 Rgb Sky::sample(float u1, float u2, Vec3f& d, float& pdf) const {

@@ -301,7 +301,8 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
       if (allowed(ps.segments) && !m_s.sky.black()) {
         const Rgb Le = m_s.sky.radiance(d);
         if (ps.specular) {
-          L += ps.beta * Le / average(ps.r_u);
+          // the sun's disc too: after the camera or a delta lobe no estimator sampled the sun
+          L += ps.beta * (Le + m_s.sky.sun_disc(d)) / average(ps.r_u);
         } else {
           const Rgb r_l = ps.r_l * (ps.sky_select * m_s.sky.pdf(d));
           L += ps.beta * Le / average(ps.r_u + r_l);

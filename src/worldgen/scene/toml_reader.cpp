@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace wg::scene {
 
@@ -149,6 +150,49 @@ std::string TomlReader::required_string(std::string_view key) {
   auto v = opt_string(key);
   if (v->empty()) fail(key, "must not be empty");
   return *v;
+}
+
+std::optional<std::array<int, 3>> TomlReader::opt_date(std::string_view key) {
+  const toml::node* n = get(key);
+  if (!n) return std::nullopt;
+  int y = 0, m = 0, d = 0;
+  if (const auto* dt = n->as_date()) {
+    y = dt->get().year, m = dt->get().month, d = dt->get().day;
+  } else if (const auto* s = n->as_string()) {
+    char tail = 0;
+    if (std::sscanf(s->get().c_str(), "%d-%d-%d%c", &y, &m, &d, &tail) != 3)
+      fail(key, fmt::format("must be a date YYYY-MM-DD, got \"{}\"", s->get()));
+  } else {
+    type_error(key, *n, "a date (2026-06-21 or \"2026-06-21\")");
+  }
+  static const int kDays[12] = {31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  if (y < 1800 || y > 2200) fail(key, fmt::format("year must be in [1800, 2200], got {}", y));
+  if (m < 1 || m > 12) fail(key, fmt::format("month must be in [1, 12], got {}", m));
+  const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+  const int days = m == 2 ? (leap ? 29 : 28) : kDays[m - 1];
+  if (d < 1 || d > days) fail(key, fmt::format("day must be in [1, {}] for month {} of {}, got {}", days, m, y, d));
+  return std::array<int, 3>{y, m, d};
+}
+
+std::optional<double> TomlReader::opt_clock_time(std::string_view key) {
+  const toml::node* n = get(key);
+  if (!n) return std::nullopt;
+  double h = 0, mi = 0, sec = 0;
+  if (const auto* t = n->as_time()) {
+    h = t->get().hour, mi = t->get().minute, sec = double(t->get().second) + 1e-9 * double(t->get().nanosecond);
+  } else if (const auto* s = n->as_string()) {
+    int hh = 0, mm = 0;
+    double ss = 0;
+    char tail = 0;
+    const int got = std::sscanf(s->get().c_str(), "%d:%d:%lf%c", &hh, &mm, &ss, &tail);
+    if (got != 2 && got != 3) fail(key, fmt::format("must be a time HH:MM or HH:MM:SS, got \"{}\"", s->get()));
+    h = hh, mi = mm, sec = got == 3 ? ss : 0.0;
+  } else {
+    type_error(key, *n, "a time (17:30:00 or \"17:30\")");
+  }
+  if (h < 0 || h > 23 || mi < 0 || mi > 59 || sec < 0 || sec >= 60)
+    fail(key, fmt::format("must be a time of day 00:00:00–23:59:59, got {:02.0f}:{:02.0f}:{:02.0f}", h, mi, sec));
+  return h + mi / 60.0 + sec / 3600.0;
 }
 
 std::optional<Vec3d> TomlReader::opt_vec3(std::string_view key, double lo, double hi) {

@@ -4,6 +4,7 @@
 // toml++ stays inside scene/.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <set>
 #include <string>
@@ -52,6 +53,12 @@ class TomlReader {
   std::vector<double> numbers(std::string_view key, double lo, double hi);
   std::vector<std::string> strings(std::string_view key, std::vector<std::string> def, const std::vector<std::string>& allowed);
 
+  /// @brief A calendar date: a TOML local date (2026-06-21) or a string "YYYY-MM-DD";
+  /// absent → nullopt. Returns {year, month, day}, validated (month 1–12, day in the month).
+  std::optional<std::array<int, 3>> opt_date(std::string_view key);
+  /// @brief A clock time: a TOML local time (18:30:00) or a string "HH:MM" / "HH:MM:SS";
+  /// absent → nullopt. Returns hours (0 ≤ h < 24, fractional).
+  std::optional<double> opt_clock_time(std::string_view key);
   /// @brief A sub-table (absent → a reader with no table: every getter returns its default).
   TomlReader table(std::string_view key);
   /// @brief An array of tables `[[key]]` (or `key = [{...}]`); absent → empty.
