@@ -36,6 +36,7 @@ void camera_aov(const RenderScene& s, const std::vector<Vec3f>& sigma_t, VolumeF
     bool blocked = false;
     tau += v->optical_depth(o, d, 0.0f, tmax, sigma_t.data(), opt, blocked);
   }
+  tau += s.atmosphere.optical_depth(o, d, 0.0f, tmax);  // the air up to the surface or its ceiling
   trans = average(exp(-tau));
 }
 

@@ -18,6 +18,7 @@ Rgb transmittance(const RenderScene& scene, const std::vector<Vec3f>& sigma_t, c
     tau += v->optical_depth(p, dir, 0.0f, tmax, sigma_t.data(), options, blocked);
     if (blocked) return {};
   }
+  tau += scene.atmosphere.optical_depth(p, dir, 0.0f, tmax);  // the air, in closed form
   return exp(-tau);
 }
 

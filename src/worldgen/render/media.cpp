@@ -4,26 +4,57 @@
 
 namespace wg::render {
 
-float MediumPoint::phase(float cos_theta) const {
-  if (parts == 1) return henyey_greenstein(cos_theta, g[0]);
+namespace {
+float part_phase(float g, float cos_theta) {
+  return g == MediumPoint::kRayleigh ? rayleigh_phase(cos_theta) : henyey_greenstein(cos_theta, g);
+}
+}  // namespace
+
+Rgb MediumPoint::phase(float cos_theta) const {
+  if (parts == 1) return Rgb(part_phase(g[0], cos_theta));
+  Rgb sum{};
+  for (int i = 0; i < parts; ++i) sum += part_s[i] * part_phase(g[i], cos_theta);
+  return safe_div(sum, sigma_s);
+}
+
+float MediumPoint::pdf(float cos_theta) const {
+  if (parts == 1) return part_phase(g[0], cos_theta);
   float sum = 0.0f, w = 0.0f;
   for (int i = 0; i < parts; ++i) {
-    sum += weight[i] * henyey_greenstein(cos_theta, g[i]);
-    w += weight[i];
+    const float wi = average(part_s[i]);
+    sum += wi * part_phase(g[i], cos_theta);
+    w += wi;
   }
   return w > 0.0f ? sum / w : 0.0f;
 }
 
-float MediumPoint::pick_g(float u) const {
-  if (parts <= 1) return g[0];
-  float w = 0.0f;
-  for (int i = 0; i < parts; ++i) w += weight[i];
-  float x = u * w;
-  for (int i = 0; i < parts; ++i) {
-    if (x < weight[i]) return g[i];
-    x -= weight[i];
+Vec3f MediumPoint::sample(const Vec3f& d, float u0, float u1, float u2, float& pdf_out) const {
+  // one part in proportion to its mean σ_s
+  int pick = 0;
+  if (parts > 1) {
+    float w = 0.0f;
+    for (int i = 0; i < parts; ++i) w += average(part_s[i]);
+    float x = u0 * w;
+    pick = parts - 1;
+    for (int i = 0; i < parts; ++i) {
+      const float wi = average(part_s[i]);
+      if (x < wi) {
+        pick = i;
+        break;
+      }
+      x -= wi;
+    }
   }
-  return g[parts - 1];
+  Vec3f wi;
+  if (g[pick] == kRayleigh) {
+    const float c = sample_rayleigh_cos(u1), s = std::sqrt(std::max(0.0f, 1.0f - c * c)), phi = 2.0f * kPiF * u2;
+    wi = normalize(Frame(d).to_world(Vec3f(s * std::cos(phi), s * std::sin(phi), c)));
+  } else {
+    float unused;
+    wi = sample_henyey_greenstein(d, g[pick], u1, u2, unused);
+  }
+  pdf_out = pdf(dot(d, wi));
+  return wi;
 }
 
 Media::Media(const RenderScene& scene, volume::Filter filter, MemoryBudget& budget, bool allow_dense) : m_scene(scene), m_filter(filter) {
@@ -40,6 +71,7 @@ Media::Media(const RenderScene& scene, volume::Filter filter, MemoryBudget& budg
     m_coeffs.push_back(c);
     sigma_max.push_back(c.sigma_max);
   }
+  if (scene.atmosphere.enabled) m_chromatic = true;  // Rayleigh: σ ∝ λ⁻⁴
   constexpr int kCellVoxels = 8;
   constexpr uint64_t kMaxCells = uint64_t(4) << 20;
   for (uint32_t i = 0; i < scene.volumes.size(); ++i) {
@@ -125,15 +157,18 @@ float MediaTracker::dense_lookup(const Media::Dense& dn, const Vec3f& p, int32_t
 
 MediumPoint MediaTracker::at(const Vec3f& p, int32_t water) const {
   MediumPoint mp;
-  const auto add = [&](const MediumCoefficients& c, float dens) {
-    mp.sigma_a += c.sigma_a * dens;
-    mp.sigma_s += c.sigma_s * dens;
-    mp.emission += c.emission * dens;
+  const auto add_part = [&](const Rgb& sa, const Rgb& ss, float g) {
+    mp.sigma_a += sa;
+    mp.sigma_s += ss;
     if (mp.parts < MediumPoint::kMaxParts) {
-      mp.g[mp.parts] = c.g;
-      mp.weight[mp.parts] = average(c.sigma_s) * dens;
+      mp.g[mp.parts] = g;
+      mp.part_s[mp.parts] = ss;
       ++mp.parts;
     }
+  };
+  const auto add = [&](const MediumCoefficients& c, float dens) {
+    mp.emission += c.emission * dens;
+    add_part(c.sigma_a * dens, c.sigma_s * dens, c.g);
   };
   for (size_t i = 0; i < m_readers.size(); ++i) {
     int32_t material = -1;
@@ -142,8 +177,13 @@ MediumPoint MediaTracker::at(const Vec3f& p, int32_t water) const {
     if (dens > 0.0f && material >= 0) add(m_media.coefficients(material), dens);
   }
   if (water >= 0) add(m_media.coefficients(water), 1.0f);
+  const Atmosphere& air = m_media.atmosphere();
+  if (air.enabled && p.y < air.top) {
+    const float rho_r = air.rayleigh_density(p.y), rho_m = air.mie_density(p.y);
+    add_part({}, air.rayleigh * rho_r, MediumPoint::kRayleigh);
+    add_part(Rgb((air.mie_extinction - air.mie_scattering) * rho_m), Rgb(air.mie_scattering * rho_m), air.mie_g);
+  }
   return mp;
 }
-
 
 }  // namespace wg::render

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <worldgen/render/atmosphere.h>
 #include <worldgen/render/budget.h>
 #include <worldgen/render/color.h>
 #include <worldgen/render/film.h>
@@ -29,18 +30,23 @@ struct MediumCoefficients {
   float sigma_max = 0;    ///< max channel of σ_t: the majorant per unit density
 };
 
-/// @brief What the media hold at one point: summed coefficients and the phase mixture.
+/// @brief What the media hold at one point: summed coefficients and the phase mixture, each
+/// part with its own σ_s per channel (the air's Rayleigh share differs from red to blue).
 struct MediumPoint {
-  static constexpr int kMaxParts = 4;
+  static constexpr int kMaxParts = 6;
+  static constexpr float kRayleigh = 2.0f;  ///< a part's `g` that stands for Rayleigh's phase
   Rgb sigma_a, sigma_s, emission;
   int parts = 0;
   float g[kMaxParts] = {};
-  float weight[kMaxParts] = {};  ///< σ_s of each part (hero-independent: the channel mean)
+  Rgb part_s[kMaxParts];  ///< σ_s of each part
   Rgb sigma_t() const { return sigma_a + sigma_s; }
-  /// @brief The mixture's phase value at cos θ.
-  float phase(float cos_theta) const;
-  /// @brief Picks one part in proportion to its weight (for sampling the mixture).
-  float pick_g(float u) const;
+  /// @brief The phase value per channel at cos θ: Σ σ_s,i p_i / σ_s.
+  Rgb phase(float cos_theta) const;
+  /// @brief The density with which sample() draws a direction at cos θ (the mixture weighted
+  /// by each part's mean σ_s).
+  float pdf(float cos_theta) const;
+  /// @brief A direction scattered from propagation direction d; `pdf` as pdf().
+  Vec3f sample(const Vec3f& d, float u0, float u1, float u2, float& pdf) const;
 };
 
 /// @brief The scene's media, shared by every thread: coefficients and majorant grids.
@@ -56,7 +62,8 @@ class Media {
   const std::vector<uint32_t>& cloud_volumes() const { return m_cloud_volumes; }
   const volume::MajorantGrid& majorants(size_t i) const { return m_majorants[i]; }
   bool chromatic() const { return m_chromatic; }
-  bool empty() const { return m_cloud_volumes.empty(); }
+  bool empty() const { return m_cloud_volumes.empty() && !m_scene.atmosphere.enabled; }
+  const Atmosphere& atmosphere() const { return m_scene.atmosphere; }
   /// @brief A dense copy of cloud volume i's density (single-material volumes of at most
   /// 64 MiB; empty otherwise): one load per lookup instead of a tree walk.
   struct Dense {
@@ -147,23 +154,36 @@ bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t wat
   const float sigma_w = water >= 0 ? m_media.coefficients(water).sigma_max : 0.0f;
   start(o, d, tmax);
   float t0, t1, sigma;
-  // water is homogeneous over the whole ray: one segment from 0 to tmax beside the grids
   bool grids = next_segment(t0, t1, sigma);
-  if (!grids && sigma_w <= 0.0f) return true;  // nothing along the ray
+  // the air below its ceiling: [air0, air1), in majorant pieces ending at air_end
+  const Atmosphere& air = m_media.atmosphere();
+  float air0 = 0.0f, air1 = tmax, air_end = -1.0f, air_sigma = 0.0f;
+  const bool has_air = air.clip(o.y, d.y, air0, air1);
+  if (!grids && sigma_w <= 0.0f && !has_air) return true;  // nothing along the ray
   float t = 0.0f;
   // the optical depth to the next tentative collision, −ln(1 − u), spent across segments
   // (memorylessness: one logarithm per collision, not one per majorant cell)
   float remaining = sample_exponential(sampler.get1d(), 1.0f);
   while (true) {
-    float seg_end, seg_sigma;
-    if (grids && t0 <= t) {
-      seg_end = t1;
-      seg_sigma = sigma + sigma_w;
-    } else {
-      seg_end = grids ? t0 : tmax;  // a gap in the grids (or none left): water alone
-      seg_sigma = sigma_w;
+    // the piece from t on over which the summed majorant is constant
+    float seg_end = tmax, seg_sigma = sigma_w;  // water is homogeneous over the whole ray
+    if (grids) {
+      if (t0 <= t) {
+        seg_end = std::min(seg_end, t1);
+        seg_sigma += sigma;
+      } else {
+        seg_end = std::min(seg_end, t0);  // a gap in the grids
+      }
     }
-    seg_end = std::min(seg_end, tmax);
+    if (has_air) {
+      if (t < air0) {
+        seg_end = std::min(seg_end, air0);
+      } else if (t < air1) {
+        if (t >= air_end) air_end = air.next_piece(o.y, d.y, t, air1, air_sigma);
+        seg_end = std::min(seg_end, air_end);
+        seg_sigma += air_sigma;
+      }
+    }
     if (seg_sigma > 0.0f) {
       while (true) {
         const float depth = seg_sigma * (seg_end - t);
@@ -180,7 +200,7 @@ bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t wat
     t = seg_end;
     if (t >= tmax) return true;
     if (grids && t >= t1) grids = next_segment(t0, t1, sigma);
-    if (!grids && sigma_w <= 0.0f) return true;
+    if (!grids && sigma_w <= 0.0f && !(has_air && t < air1)) return true;
   }
 }
 

@@ -18,6 +18,7 @@
 #include <worldgen/core/error.h>
 #include <worldgen/render/bsdf.h>
 #include <worldgen/render/integrator.h>
+#include <worldgen/render/atmosphere.h>
 #include <worldgen/render/light_cache.h>
 #include <worldgen/render/phase.h>
 
@@ -55,7 +56,9 @@ class RaycastWorker final : public Integrator::Worker {
   Rgb trace(const Vec3f& o, const Vec3f& d, int depth, float tmin, bool inside_water, Sampler& sampler);
   Rgb source_at(size_t first, float a, float e, const Vec3f& x, const Vec3f& d, bool light, const Rgb& t_forward, Rgb& sigma_t,
                 float& voxel);
-  void integrate_media(uint32_t nvol, const Vec3f& o, const Vec3f& d, float t_end, bool escapes, int depth, Rgb& L, Rgb& T);
+  void integrate_media(uint32_t nvol, const Vec3f& o, const Vec3f& d, float tmin, float t_end, bool escapes, int depth, Rgb& L, Rgb& T);
+  Rgb integrate_air(const Vec3f& o, const Vec3f& d, float tmin, float t_end, int depth, bool inside_water, Sampler& sampler, Rgb& T_air);
+  Rgb volume_transmittance_at(float t) const;
   Rgb shade(const Vec3f& p, const Vec3f& n, const Vec3f& d, int32_t mi, int depth, float offset, bool water_surface, bool inside_water,
             Sampler& sampler);
   const Rgb* sky_weights(int32_t material, const Vec3f& d);
@@ -65,6 +68,8 @@ class RaycastWorker final : public Integrator::Worker {
   std::vector<Tagged> m_segs;
   std::vector<volume::MediumSegment> m_local;
   std::vector<float> m_breaks;
+  // the volumes' transmittance along the current ray after each march step, for the air
+  std::vector<std::pair<float, Rgb>> m_profile;
   // the sky quadrature's weights for the current ray, per material (stamped by ray)
   std::vector<Rgb> m_weights;
   std::vector<uint64_t> m_weight_stamp;
@@ -79,6 +84,7 @@ class RaycastWorker final : public Integrator::Worker {
   std::array<CellEntry, 256> m_cells{};
   uint64_t m_camera = 0, m_shadow = 0, m_secondary = 0;
   double m_volume_s = 0, m_geometry_s = 0;
+  Rgb m_sky_mean;  // the sky's mean radiance over the sphere (the air's isotropic sky light)
 };
 
 class RaycastIntegrator final : public Integrator {
@@ -112,6 +118,12 @@ class RaycastIntegrator final : public Integrator {
 };
 
 RaycastWorker::RaycastWorker(const RaycastIntegrator& in) : m_in(in) {
+  if (in.scene.atmosphere.enabled && !in.scene.sky.black()) {
+    constexpr int kN = 32;
+    for (int a = 0; a < kN; ++a)
+      for (int b = 0; b < kN; ++b) m_sky_mean += in.scene.sky.radiance(sample_uniform_sphere((float(a) + 0.5f) / kN, (float(b) + 0.5f) / kN));
+    m_sky_mean = m_sky_mean / float(kN * kN);
+  }
   const size_t K = in.cache ? in.cache->quadrature().size() : 0;
   m_weights.resize(K * in.scene.materials.size());
   m_weight_stamp.assign(in.scene.materials.size(), 0);
@@ -186,9 +198,15 @@ Rgb RaycastWorker::trace(const Vec3f& o, const Vec3f& d, int depth, float tmin, 
   }
   m_volume_s += std::chrono::duration<double>(Clock::now() - t1).count();
 
-  // media along [tmin, t_end]
+  // media along [tmin, t_end]: the volumes', then the air's (lit through the volumes)
   Rgb L{}, T(1.0f);
-  if (!m_segs.empty()) integrate_media(volumes_with_media, o, d, t_end, material < 0, depth, L, T);
+  m_profile.clear();
+  if (!m_segs.empty()) integrate_media(volumes_with_media, o, d, tmin, t_end, material < 0, depth, L, T);
+  if (s.atmosphere.enabled && !inside_water) {
+    Rgb T_air;
+    L += integrate_air(o, d, tmin, t_end, depth, inside_water, sampler, T_air);
+    T = T * T_air;
+  }
   if (max_channel(T) <= kOpaque) return L;
   if (material < 0) return L + (s.sky.radiance(d) + s.sky.sun_disc(d)) * T;
   return L + shade(o + d * t_end, normal, d, material, depth, offset, water_surface, inside_water, sampler) * T;
@@ -243,8 +261,9 @@ float piece_integral(float s0, float s1, float sigma, float dt) {
 
 // I_v over pieces where every overlapping volume's density is constant; pieces longer than
 // a voxel (uniform tiles) are cut to voxels so the light's variation is followed.
-void RaycastWorker::integrate_media(uint32_t nvol, const Vec3f& o, const Vec3f& d, float t_end, bool escapes, int depth, Rgb& L,
+void RaycastWorker::integrate_media(uint32_t nvol, const Vec3f& o, const Vec3f& d, float tmin, float t_end, bool escapes, int depth, Rgb& L,
                                     Rgb& T) {
+  const Atmosphere& air = m_in.scene.atmosphere;
   const bool light = m_in.cache && allowed(depth + 1);  // single scattering is a path of 2
   if (nvol > 1) std::stable_sort(m_segs.begin(), m_segs.end(), [](const Tagged& a, const Tagged& b) { return a.seg.t0 < b.seg.t0; });
   m_breaks.clear();
@@ -275,17 +294,78 @@ void RaycastWorker::integrate_media(uint32_t nvol, const Vec3f& o, const Vec3f& 
       float v1;
       const Rgb ahead1 = tau_ahead - sigma_t * dt;
       const Rgb s1 = source_at(first, a, e, o + d * (a + dt * float(i + 1)), d, light, forward(ahead1), st1, v1);
+      const float ta = a + dt * float(i);
+      // the air in front dims what the volumes send (its own light is integrate_air's)
+      const Rgb T_front = air.enabled ? air.transmittance(o, d, tmin, ta) : Rgb(1.0f);
       L += Rgb(piece_integral(s0.x, s1.x, sigma_t.x, dt), piece_integral(s0.y, s1.y, sigma_t.y, dt),
-               piece_integral(s0.z, s1.z, sigma_t.z, dt)) * T;
+               piece_integral(s0.z, s1.z, sigma_t.z, dt)) * T * T_front;
       T = T * exp(-sigma_t * dt);
+      if (air.enabled) m_profile.emplace_back(ta + dt, T);
       tau_ahead = ahead1;
       if (max_channel(T) <= kOpaque) {
         T = {};
+        if (air.enabled) m_profile.emplace_back(ta + dt, T);
         return;
       }
       s0 = s1;
     }
   }
+}
+
+Rgb RaycastWorker::volume_transmittance_at(float t) const {
+  // the profile holds T after each step, in order: the last step ending before t
+  const auto it = std::upper_bound(m_profile.begin(), m_profile.end(), t, [](float x, const auto& e) { return x < e.first; });
+  return it == m_profile.begin() ? Rgb(1.0f) : std::prev(it)->second;
+}
+
+// The air's single scattering along [tmin, t_end] (SPEC.md §6b), by stratified samples in
+// distance: at each, the sun's light through everything toward it (terrain, volumes and the
+// air itself: god rays under a broken deck) with Rayleigh's and Mie's phases, and the sky's
+// mean radiance (isotropic, unshadowed); dimmed by the air and the volumes in front.
+// `T_air` gets the air's transmittance over the whole piece.
+Rgb RaycastWorker::integrate_air(const Vec3f& o, const Vec3f& d, float tmin, float t_end, int depth, bool inside_water,
+                                 Sampler& sampler, Rgb& T_air) {
+  const RenderScene& s = m_in.scene;
+  const Atmosphere& air = s.atmosphere;
+  float a = tmin, b = t_end;
+  T_air = Rgb(1.0f);
+  if (!air.clip(o.y, d.y, a, b)) return {};
+  // a ray that never leaves the air: its end where the air has hidden everything (red, the
+  // most transparent channel, past an optical depth of 9)
+  if (b >= kInf) {
+    float hi = 1e3f;
+    while (hi < 1e8f && air.optical_depth(o, d, a, a + hi).x < 9.0f) hi *= 2.0f;
+    b = a + hi;
+  }
+  T_air = air.transmittance(o, d, a, b);
+  if (!allowed(depth + 1)) return {};
+  // samples: about one per 0.02 of green optical depth, 4 to 16
+  const float tau = air.optical_depth(o, d, a, b).y;
+  const int n = std::clamp(int(std::ceil(tau / 0.02f)), 4, 16);
+  const float dt = (b - a) / float(n);
+  volume::MarchOptions shadow = m_in.march;
+  shadow.inside_water = inside_water;
+  const Rgb sky_mean = m_sky_mean;
+  Rgb L{};
+  for (int i = 0; i < n; ++i) {
+    const float t = a + dt * (float(i) + sampler.get1d());
+    const Vec3f x = o + d * t;
+    const float rho_r = air.rayleigh_density(x.y), rho_m = air.mie_density(x.y);
+    const Rgb ray_s = air.rayleigh * rho_r, mie_s(air.mie_scattering * rho_m);
+    Rgb src = (ray_s + mie_s) * sky_mean;
+    for (const Light& l : s.lights) {
+      Vec3f ldir;
+      Rgb E;
+      float dist;
+      light_at(l, x, ldir, E, dist);
+      const float c = dot(ldir, d);
+      const Rgb f = ray_s * rayleigh_phase(c) + mie_s * henyey_greenstein(c, air.mie_g);
+      ++m_shadow;
+      src += f * E * transmittance(s, m_in.sigma_t, shadow, x, ldir, dist);
+    }
+    L += src * air.transmittance(o, d, a, t) * volume_transmittance_at(t) * dt;
+  }
+  return L;
 }
 
 Rgb RaycastWorker::shade(const Vec3f& p, const Vec3f& n, const Vec3f& d, int32_t mi, int depth, float offset, bool water_surface,

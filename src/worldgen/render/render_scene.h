@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <worldgen/geometry/geometry.h>
+#include <worldgen/render/atmosphere.h>
 #include <worldgen/render/camera.h>
 #include <worldgen/render/light.h>
 #include <worldgen/render/material.h>
@@ -18,6 +19,7 @@ namespace wg::render {
 struct RenderScene {
   Camera camera;
   Sky sky;
+  Atmosphere atmosphere;  ///< air over the whole scene (disabled unless the scene asks)
   std::vector<Light> lights;
   std::vector<Material> materials;
   std::vector<std::unique_ptr<volume::RenderVolume>> volumes;

@@ -260,14 +260,17 @@ Rgb VolpathWorker::sample(const Ray& camera_ray, Sampler& sampler) {
             return false;
           }
           L += direct(
-              p, [&](const Vec3f& w) { return Rgb(mp.phase(dot(d, w))); }, [](const Vec3f&, const Rgb& f) { return f.x; }, 1.0f,
-              ps, sampler, ps.sky_select);
-          const float g = mp.pick_g(sampler.get1d());
+              p, [&](const Vec3f& w) { return mp.phase(dot(d, w)); }, [&](const Vec3f& w, const Rgb&) { return mp.pdf(dot(d, w)); },
+              1.0f, ps, sampler, ps.sky_select);
           float phase_pdf;
-          const float u1 = sampler.get1d(), u2 = sampler.get1d();
-          Vec3f wi = sample_henyey_greenstein(d, g, u1, u2, phase_pdf);
-          // the mixture's pdf and value coincide: the weight stays 1
-          phase_pdf = mp.phase(dot(d, wi));
+          const float u0 = sampler.get1d(), u1 = sampler.get1d(), u2 = sampler.get1d();
+          const Vec3f wi = mp.sample(d, u0, u1, u2, phase_pdf);
+          if (!(phase_pdf > 0.0f)) {
+            terminated = true;
+            return false;
+          }
+          // 1 for a grey mixture; per channel where the parts' shares differ (air)
+          ps.beta = ps.beta * mp.phase(dot(d, wi)) / phase_pdf;
           ps.r_l = ps.r_u / phase_pdf;
           ps.specular = false;
           ps.segments += 1;

@@ -8,6 +8,7 @@
 #include <worldgen/io/image_io.h>
 #include <worldgen/io/mesh_io.h>
 #include <worldgen/render/integrator.h>
+#include <worldgen/render/tonemap.h>
 
 namespace wg::scene {
 
@@ -47,25 +48,62 @@ std::string RenderReport::to_json() const {
       "  \"render_seconds\": {:.3f},\n  \"light_cache_seconds\": {:.3f},\n  \"rays\": {},\n  \"rays_per_second\": {:.0f},\n"
       "  \"camera_rays\": {},\n  \"shadow_rays\": {},\n  \"secondary_rays\": {},\n  \"light_cache_rays\": {},\n"
       "  \"volume_march_seconds\": {:.3f},\n  \"geometry_seconds\": {:.3f},\n  \"scatter_events\": {},\n  \"surface_events\": {},\n"
-      "  \"tracking_steps\": {},\n  \"null_collisions\": {},\n  \"majorant_tightness\": {:.4f},\n  \"majorant_segments\": {},\n  \"render_memory_bytes\": {}\n}}\n",
+      "  \"tracking_steps\": {},\n  \"null_collisions\": {},\n  \"majorant_tightness\": {:.4f},\n  \"majorant_segments\": {},\n  \"render_memory_bytes\": {},\n  \"exposure_ev\": {:.4f}\n}}\n",
       scene, image, integrator, width, height, spp, spp_asked, time_limit, stats.interrupted ? "true" : "false", stats.passes, seconds,
       bake_seconds, setup_seconds, stats.seconds, stats.cache_seconds, rays(), rays_per_second(), stats.camera_rays, stats.shadow_rays,
       stats.secondary_rays, stats.cache_rays, stats.volume_seconds, stats.geometry_seconds, stats.scatter_events, stats.surface_events,
       stats.tracking_steps, stats.null_collisions,
-      stats.tracking_steps > 0 ? stats.tightness_sum / double(stats.tracking_steps) : 0.0, stats.majorant_segments, stats.memory_bytes);
+      stats.tracking_steps > 0 ? stats.tightness_sum / double(stats.tracking_steps) : 0.0, stats.majorant_segments, stats.memory_bytes,
+      exposure_ev);
 }
 
 render::RenderScene make_render_scene(const Scene& scene, const World& world) {
   render::RenderScene rs;
   const auto& c = scene.camera;
   rs.camera = {f3(c.position), f3(c.look_at), f3(c.up), float(c.fov), c.width, c.height};
-  rs.sky = render::Sky(f3(scene.sky.zenith), f3(scene.sky.horizon));
+  const SkyDesc& sd = scene.sky;
+  if (sd.model == "physical") {
+    render::PhysicalSky p;
+    p.turbidity = float(sd.turbidity);
+    p.ground_albedo = f3(sd.ground_albedo);
+    p.sun_direction = normalize(f3(sd.sun_direction));
+    p.sun_scale = float(sd.sun_scale);
+    p.sky_scale = float(sd.sky_scale);
+    rs.sky = render::Sky(p);
+  } else {
+    rs.sky = render::Sky(f3(sd.zenith), f3(sd.horizon));
+  }
+  // the air: its ceiling defaults to the scene's highest point (volumes, finite objects, camera)
+  if (scene.atmosphere.enabled) {
+    const AtmosphereDesc& a = scene.atmosphere;
+    render::Atmosphere& air = rs.atmosphere;
+    air.enabled = true;
+    air.rayleigh = air.rayleigh * float(a.density);
+    air.mie_scattering *= float(a.haze);
+    air.mie_extinction *= float(a.haze);
+    air.sea_level = float(a.sea_level);
+    double top = c.position.y;
+    for (const auto& v : scene.volumes) top = std::max(top, v.box.hi.y);
+    for (const auto& o : scene.objects) {
+      if (o.shape == "sphere") top = std::max(top, o.center.y + o.radius);
+      else if (o.shape == "box") top = std::max(top, o.box.hi.y);
+    }
+    air.top = float(a.top.value_or(top));
+  }
   for (const auto& l : scene.lights) {
     render::Light r;
     if (l.kind == "sun") {
       r.kind = render::Light::Kind::Sun;
       r.direction = normalize(f3(l.direction));
-      r.power = f3(l.irradiance);
+      r.power = l.from_sky ? rs.sky.sun_irradiance() : f3(l.irradiance);
+      if (l.from_sky && render::is_black(r.power)) continue;  // the sun is down
+      // a sun's irradiance is what reaches sea level in the open: above the air's ceiling it is
+      // brighter by the air between (decisions.md), at most 10⁴× for a sun on the horizon
+      if (rs.atmosphere.enabled) {
+        const Vec3f base(0.0f, std::min(rs.atmosphere.sea_level, rs.atmosphere.top), 0.0f);
+        const render::Rgb T = rs.atmosphere.transmittance(base, r.direction, 0.0f, 1e30f);
+        r.power = r.power / max(T, render::Rgb(1e-4f));
+      }
     } else {
       r.kind = render::Light::Kind::Point;
       r.position = f3(l.position);
@@ -83,7 +121,10 @@ render::RenderScene make_render_scene(const Scene& scene, const World& world) {
     else if (o.shape == "box") rs.geometry->add_box({f3(o.box.lo), f3(o.box.hi)}, o.material);
     else if (o.shape == "mesh") {
       try {
-        rs.geometry->add_mesh(io::read_mesh(o.file), o.material);
+        auto mesh = io::read_mesh(o.file);
+        if (rs.atmosphere.enabled && !scene.atmosphere.top)
+          for (const auto& q : mesh.positions) rs.atmosphere.top = std::max(rs.atmosphere.top, q.y);
+        rs.geometry->add_mesh(std::move(mesh), o.material);
       } catch (const InputError& e) {
         throw KeyError(scene.file.string(), fmt::format("object[{}].file", i), e.what());
       }
@@ -121,7 +162,7 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
     if (v && (*v < 1 || *v > 16384)) throw InputError(fmt::format("{}: must be in [1, 16384], got {}", name, *v));
   for (const auto& a : opt.aovs)
     if (a != "depth" && a != "transmittance") throw InputError(fmt::format("--aov: must be \"depth\" or \"transmittance\", got \"{}\"", a));
-  if (scene.lights.empty() && scene.sky.zenith == Vec3d(0.0) && scene.sky.horizon == Vec3d(0.0) && opt.log)
+  if (scene.lights.empty() && scene.sky.model == "gradient" && scene.sky.zenith == Vec3d(0.0) && scene.sky.horizon == Vec3d(0.0) && opt.log)
     opt.log("warning: the scene has no light and a black sky: the image will be black");
 
   // the film against the memory budget before anything is baked
@@ -183,7 +224,17 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
       names.push_back(p.string());
       return outs.back()->temp_path();
     };
-    io::write_image(stage(opt.image), film.width, film.height, 3, film.rgb);
+    if (opt.image.extension() == ".png") {
+      // the display image: exposure (fixed or from this film) and the tone curve; EXR keeps radiance
+      std::vector<float> px = film.rgb;
+      const size_t n = px.size() / 3;
+      const float ev = scene.camera.auto_exposure ? render::auto_exposure_ev(px.data(), n) : float(scene.camera.exposure);
+      rep.exposure_ev = ev;
+      render::tone_map(px.data(), n, render::exposure_scale(ev), scene.camera.tone == "aces" ? render::ToneCurve::Aces : render::ToneCurve::None);
+      io::write_image(stage(opt.image), film.width, film.height, 3, px);
+    } else {
+      io::write_image(stage(opt.image), film.width, film.height, 3, film.rgb);
+    }
     if (set.aov_depth) io::write_image(stage(stem.string() + "_depth.exr"), film.width, film.height, 1, film.depth);
     if (set.aov_transmittance)
       io::write_image(stage(stem.string() + "_transmittance.exr"), film.width, film.height, 1, film.transmittance);

@@ -2,10 +2,12 @@
 #include <worldgen/scene/scene.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <regex>
 #include <sstream>
 
+#include <worldgen/render/solar_position.h>
 #include <worldgen/scene/scene_parse.h>
 #include <worldgen/scene/toml_reader.h>
 
@@ -78,6 +80,13 @@ void parse_camera(TomlReader r, CameraDesc& c) {
   c.fov = r.number_open("fov", c.fov, 0.0, 180.0, "degrees");
   c.width = int(r.integer("width", c.width, 1, 16384));
   c.height = int(r.integer("height", c.height, 1, 16384));
+  if (r.is_string("exposure")) {
+    r.string("exposure", "auto", {"auto"});
+    c.auto_exposure = true;
+  } else if (r.has("exposure")) {
+    c.exposure = r.number("exposure", 0.0, -30.0, 30.0, "EV (or \"auto\")");
+  }
+  c.tone = r.string("tone", c.tone, {"none", "aces"});
   if (length(c.look_at - c.position) <= 0) r.fail("look_at", "must differ from position");
   if (length(cross(c.look_at - c.position, c.up)) <= 1e-9 * length(c.look_at - c.position) * length(c.up))
     r.fail("up", "must not be parallel to the viewing direction (or zero)");
@@ -94,10 +103,101 @@ void parse_render(TomlReader r, RenderDesc& d) {
   r.finish();
 }
 
-void parse_sky(TomlReader r, SkyDesc& s) {
-  s.zenith = r.vec3("zenith", s.zenith, 0.0, 1e6);
-  s.horizon = r.vec3("horizon", s.horizon, 0.0, 1e6);
+void parse_sky(TomlReader r, SkyDesc& s, CameraDesc& camera, const TomlReader& camera_table) {
+  s.model = r.string("model", s.model, {"gradient", "physical"});
+  if (s.model == "gradient") {
+    s.zenith = r.vec3("zenith", s.zenith, 0.0, 1e6);
+    s.horizon = r.vec3("horizon", s.horizon, 0.0, 1e6);
+    r.finish();
+    return;
+  }
+  for (const char* k : {"zenith", "horizon"})
+    if (r.has(k)) r.fail(k, "applies to model = \"gradient\" only (the physical sky's colours come from the model)");
+  s.turbidity = r.number("turbidity", s.turbidity, 1.0, 10.0);
+  s.ground_albedo = r.rgb("ground_albedo", s.ground_albedo, 0.0, 1.0);
+  const double scale = r.number("scale", 1.0, 0.0, 1e6);
+  s.sun_scale = scale * r.number("sun_scale", 1.0, 0.0, 1e6);
+  s.sky_scale = scale * r.number("sky_scale", 1.0, 0.0, 1e6);
+  const auto dir = r.opt_vec3("sun_direction");
+  const bool any_place = r.has("latitude") || r.has("longitude") || r.has("date") || r.has("time") || r.has("utc_offset");
+  if (dir && any_place) r.fail("sun_direction", "give the sun either by sun_direction or by latitude/longitude/date/time, not both");
+  if (dir) {
+    if (length(*dir) <= 0) r.fail("sun_direction", "must not be zero");
+    s.sun_direction = normalize(*dir);
+  }
+  if (any_place) {
+    for (const char* k : {"latitude", "longitude", "date", "time"})
+      r.require(k, "with the sun given by place and time: latitude, longitude, date and time");
+    s.located = true;
+    s.latitude = r.number("latitude", 0.0, -90.0, 90.0, "degrees north");
+    s.longitude = r.number("longitude", 0.0, -180.0, 180.0, "degrees east");
+    const auto date = *r.opt_date("date");
+    s.year = date[0], s.month = date[1], s.day = date[2];
+    s.hour = *r.opt_clock_time("time");
+    // local time: the zone's offset, by default the nominal zone of the longitude
+    s.utc_offset = r.number("utc_offset", std::round(s.longitude / 15.0), -14.0, 14.0, "hours");
+    render::SolarTime st;
+    st.year = s.year, st.month = s.month, st.day = s.day, st.hour = s.hour, st.utc_offset_hours = s.utc_offset;
+    const render::SunAngles a = render::solar_position(s.latitude, s.longitude, st);
+    s.sun_elevation = a.elevation_deg;
+    s.sun_azimuth = a.azimuth_deg;
+    s.sun_direction = Vec3d(render::sun_direction(a));
+  }
   r.finish();
+  // physical radiances want an exposure and a tone curve: auto and ACES unless the camera says
+  if (!camera_table.has("exposure")) camera.auto_exposure = true;
+  if (!camera_table.has("tone")) camera.tone = "aces";
+}
+
+void parse_atmosphere(TomlReader r, AtmosphereDesc& a) {
+  if (!r.present()) return;
+  a.enabled = true;
+  a.density = r.number("density", a.density, 0.0, 100.0, "× the Rayleigh scattering of sea-level air");
+  a.haze = r.number("haze", a.haze, 0.0, 100.0, "× the Mie (aerosol) scattering of sea-level air");
+  a.sea_level = r.number("sea_level", a.sea_level, -1e5, 1e5, "m (the y of altitude 0)");
+  a.top = r.opt_number("top", -1e5, 1e6, "m (the y of the air's ceiling)");
+  if (a.top && *a.top <= a.sea_level - 20000.0) r.fail("top", fmt::format("must be above sea_level − 20 km, got {}", *a.top));
+  r.finish();
+}
+
+// The physical sky's sun: exactly one sun light, its direction from the sky's keys or its own.
+void resolve_sun(TomlReader root, Scene& scene) {
+  SkyDesc& s = scene.sky;
+  if (s.model != "physical") return;
+  TomlReader sky = root.table("sky");
+  auto lights = root.tables("light");
+  int sun_index = -1;
+  for (size_t i = 0; i < scene.lights.size(); ++i) {
+    if (scene.lights[i].kind != "sun") continue;
+    if (sun_index >= 0)
+      lights[i].fail("kind", "with sky.model = \"physical\" the sky has one sun: remove the second sun light");
+    sun_index = int(i);
+    if (lights[i].has("irradiance"))
+      lights[i].fail("irradiance", "with sky.model = \"physical\" the sun's irradiance comes from the sky model (scale it with sky.sun_scale)");
+  }
+  const bool sky_gives = s.located || sky.has("sun_direction");
+  if (sun_index >= 0) {
+    LightDesc& l = scene.lights[size_t(sun_index)];
+    if (sky_gives && lights[size_t(sun_index)].has("direction"))
+      lights[size_t(sun_index)].fail("direction", "the sky already places the sun (sky.sun_direction or latitude/longitude/date/time): remove one");
+    if (!sky_gives) {
+      if (!lights[size_t(sun_index)].has("direction"))
+        lights[size_t(sun_index)].fail("direction", "with sky.model = \"physical\" the sun needs a direction here, or sky.sun_direction, or sky.latitude/longitude/date/time");
+      s.sun_direction = normalize(l.direction);
+      s.sun_elevation = std::asin(std::clamp(s.sun_direction.y, -1.0, 1.0)) * 180.0 / M_PI;
+    }
+    l.direction = s.sun_direction;
+    l.from_sky = true;
+  } else {
+    if (!sky_gives)
+      sky.fail("model", "\"physical\" needs the sun's position: sky.sun_direction, sky.latitude/longitude/date/time, or a [[light]] kind = \"sun\" with its direction");
+    LightDesc l;
+    l.kind = "sun";
+    l.direction = s.sun_direction;
+    l.from_sky = true;
+    scene.lights.push_back(l);
+  }
+  if (!s.located) s.sun_elevation = std::asin(std::clamp(s.sun_direction.y, -1.0, 1.0)) * 180.0 / M_PI;
 }
 
 LightDesc parse_light(TomlReader r) {
@@ -187,8 +287,10 @@ Scene parse_scene(const std::string& text, const fs::path& file) {
   parse_world(r.table("world"), scene.world);
   parse_camera(r.table("camera"), scene.camera);
   parse_render(r.table("render"), scene.render);
-  parse_sky(r.table("sky"), scene.sky);
+  parse_sky(r.table("sky"), scene.sky, scene.camera, r.table("camera"));
+  parse_atmosphere(r.table("atmosphere"), scene.atmosphere);
   for (auto& t : r.tables("light")) scene.lights.push_back(parse_light(t));
+  resolve_sun(r, scene);
   for (auto& t : r.tables("material")) {
     MaterialDesc m = parse_material(t);
     for (const auto& other : scene.materials)

@@ -30,6 +30,9 @@ struct CameraDesc {
   Vec3d up{0.0, 1.0, 0.0};
   double fov = 45.0;  ///< vertical, degrees, (0, 180)
   int width = 640, height = 360;
+  bool auto_exposure = false;  ///< `exposure = "auto"`: the PNG's EV from the image's log-average
+  double exposure = 0.0;       ///< EV for the PNG (×2^EV), [−30, 30]; EXR holds the radiance itself
+  std::string tone = "none";   ///< PNG tone curve: "none" (clip) | "aces" (filmic)
 };
 
 struct RenderDesc {
@@ -41,8 +44,27 @@ struct RenderDesc {
 };
 
 struct SkyDesc {
+  std::string model = "gradient";  ///< "gradient" | "physical" (Hosek–Wilkie)
   Vec3d zenith{0.25, 0.45, 0.9};
   Vec3d horizon{0.7, 0.8, 0.95};
+  // physical
+  double turbidity = 3.0;          ///< [1, 10]
+  Vec3d ground_albedo{0.3};        ///< [0, 1] per channel
+  double sun_scale = 1.0, sky_scale = 1.0;  ///< × `scale`
+  Vec3d sun_direction{0.0, 1.0, 0.0};       ///< toward the sun, resolved at load (any source)
+  bool located = false;            ///< the sun from latitude / longitude / date / time
+  double latitude = 0.0, longitude = 0.0, utc_offset = 0.0;
+  int year = 2000, month = 6, day = 21;
+  double hour = 12.0;              ///< local clock time, hours
+  double sun_elevation = 90.0, sun_azimuth = 0.0;  ///< degrees, resolved at load
+};
+
+struct AtmosphereDesc {
+  bool enabled = false;          ///< an [atmosphere] table is present
+  double density = 1.0;          ///< Rayleigh multiplier, [0, 100]
+  double haze = 1.0;             ///< Mie multiplier, [0, 100]
+  double sea_level = 0.0;        ///< y of altitude 0, m
+  std::optional<double> top;     ///< y of the air's ceiling (default: the scene's highest point)
 };
 
 struct LightDesc {
@@ -51,6 +73,7 @@ struct LightDesc {
   Vec3d irradiance{3.0, 2.9, 2.7};
   Vec3d position{0.0};
   Vec3d intensity{0.0};
+  bool from_sky = false;  ///< the physical sky's sun: its irradiance comes from the model
 };
 
 struct MaterialDesc {
@@ -102,6 +125,7 @@ struct Scene {
   CameraDesc camera;
   RenderDesc render;
   SkyDesc sky;
+  AtmosphereDesc atmosphere;
   std::vector<LightDesc> lights;
   std::vector<MaterialDesc> materials;
   std::vector<VolumeDesc> volumes;  ///< in file order

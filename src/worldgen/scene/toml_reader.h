@@ -26,6 +26,8 @@ class TomlReader {
   const std::string& file() const { return m_file; }
   bool present() const { return m_table != nullptr; }
   bool has(std::string_view key) const;
+  /// @brief Whether `key` is present and holds a string.
+  bool is_string(std::string_view key) const { return m_table && m_table->get(key) && m_table->get(key)->is_string(); }
   /// @brief The key path of `key` inside this table ("volume[2].fbm" + ".octaves").
   std::string key_path(std::string_view key) const;
   [[noreturn]] void fail(std::string_view key, const std::string& message) const;
