@@ -12,9 +12,10 @@ A scene description is a plain dict (lengths in metres, y up, right-handed, line
       "ground": {"y": 0.0, "albedo": [r, g, b]} or None,   # infinite Lambertian plane y = const
       "media": [{"density": ndarray[nx, ny, nz],   # index [i, j, k] along x, y, z
                  "origin": [x, y, z],              # min corner of voxel (0, 0, 0)
-                 "voxel": edge,                    # m
-                 "sigma_t": s,                     # 1/m per unit density
+                 "voxel": edge or [ex, ey, ez],    # m (a triple: box voxels, e.g. one per layer)
+                 "sigma_t": s or [r, g, b],        # 1/m per unit density (a triple: per channel)
                  "albedo": a or [r, g, b],
+                 "phase": "hg" | "rayleigh",       # optional (default "hg")
                  "g": g,                           # Henyey-Greenstein, > 0 forward
                  "filter": "nearest" | "trilinear",
                  "border": "clamp" | "zero"},      # optional, trilinear only (default "clamp", see below)
@@ -41,6 +42,14 @@ Conventions reproduced (each one is checked by test_harness.py against a closed 
   sigma_t, `hg` phase; the grid volume spans the unit cube (texel centres at (i + 0.5)/n)
   placed by translate(origin)*scale(n*voxel); a `cube` ([-1, 1]^3) with a `null` BSDF and the
   medium as interior, placed by translate(centre)*scale(half extent), bounds it.
+  A voxel triple [ex, ey, ez] makes voxel (i, j, k) cover origin + [i*ex, (i+1)*ex] etc. (the
+  same placement with extent = n*voxel per axis). A sigma_t triple [r, g, b] makes sigma_t a
+  3-channel grid (density*sigma_t per channel, scale 1) with has_spectral_extinction True
+  (Mitsuba's volpath then tracks one channel, picked per path, with spectral weights); a
+  scalar keeps the grey grid and plain delta tracking. Phase "rayleigh": Mitsuba's `rayleigh`
+  plugin, (3/16pi)(1 + cos^2 theta); "g" is then ignored. (The voxel and sigma_t triples are
+  checked by test_atmosphere.py's layered-grid transmittance against its closed form; the
+  rayleigh phase only through its comparisons with our renderer.)
   "nearest": piecewise constant voxels. "trilinear": interpolation between voxel centres.
   Border "clamp" (default): between the outermost centres and the lattice's faces the edge
   value holds (Mitsuba's `clamp` wrap mode), and the medium ends at the lattice box at full
@@ -169,16 +178,22 @@ def project(camera: dict, point) -> tuple[float, float]:
     return (sx / (t * width / height) + 1) * width / 2, (1 - sy / t) * height / 2
 
 
-def medium_lattice(m: dict) -> tuple[np.ndarray, np.ndarray, float]:
-    """(density float32 [nx, ny, nz], lattice min corner, voxel) of one media entry, validated."""
+def medium_lattice(m: dict) -> tuple[np.ndarray, np.ndarray, "float | np.ndarray"]:
+    """(density float32 [nx, ny, nz], lattice min corner, voxel) of one media entry, validated
+    (voxel: a float, or a (3,) array where the entry gave a triple)."""
     d = np.asarray(m["density"], dtype=np.float32)
     if d.ndim != 3 or min(d.shape) < 1:
         raise ValueError(f"medium density: expected a 3-D array, got shape {d.shape}")
     if not np.all(np.isfinite(d)) or np.any(d < 0):
         raise ValueError("medium density: values must be finite and >= 0")
-    voxel = float(m["voxel"])
-    if not voxel > 0:
-        raise ValueError(f"medium voxel: must be > 0, got {voxel}")
+    if np.ndim(m["voxel"]) == 0:
+        voxel = float(m["voxel"])
+        if not voxel > 0:
+            raise ValueError(f"medium voxel: must be > 0, got {voxel}")
+    else:
+        voxel = _vec3(m["voxel"], "medium voxel")
+        if not np.all(voxel > 0):
+            raise ValueError(f"medium voxel: must be > 0, got {m['voxel']!r}")
     return d, _vec3(m["origin"], "medium origin"), voxel
 
 
@@ -205,9 +220,13 @@ def _medium_dict(m: dict) -> tuple[dict, np.ndarray, np.ndarray]:
     border = m.get("border", "clamp")
     if border not in ("clamp", "zero"):
         raise ValueError(f"medium border: 'clamp' or 'zero', got {border!r}")
-    sigma_t = float(m["sigma_t"])
-    if not sigma_t >= 0:
+    spectral = np.ndim(m["sigma_t"]) != 0
+    sigma_t = _rgb(m["sigma_t"], "medium sigma_t") if spectral else float(m["sigma_t"])
+    if not spectral and not sigma_t >= 0:
         raise ValueError(f"medium sigma_t: must be >= 0, got {sigma_t}")
+    phase_type = m.get("phase", "hg")
+    if phase_type not in ("hg", "rayleigh"):
+        raise ValueError(f"medium phase: 'hg' or 'rayleigh', got {phase_type!r}")
     g = float(m.get("g", 0.0))
     if not -1 < g < 1:
         raise ValueError(f"medium g: must be in (-1, 1), got {g}")
@@ -225,7 +244,10 @@ def _medium_dict(m: dict) -> tuple[dict, np.ndarray, np.ndarray]:
     lo = origin
     extent = np.array(d.shape, np.float64) * voxel
     hi = lo + extent
-    grid = mi.VolumeGrid(np.ascontiguousarray(np.transpose(d, (2, 1, 0))))  # [x,y,z] -> [z,y,x]
+    zyx = np.transpose(d, (2, 1, 0))  # [x,y,z] -> [z,y,x]
+    if spectral:  # channels last: [z, y, x, 3]
+        zyx = zyx[..., None] * np.asarray(sigma_t, np.float32)
+    grid = mi.VolumeGrid(np.ascontiguousarray(zyx, dtype=np.float32))
     # unit cube -> lattice box: translate(origin) * scale(extent)
     to_world = np.diag([*extent, 1.0])
     to_world[:3, 3] = lo
@@ -233,10 +255,10 @@ def _medium_dict(m: dict) -> tuple[dict, np.ndarray, np.ndarray]:
         "type": "heterogeneous",
         "sigma_t": {"type": "gridvolume", "grid": grid, "filter_type": filt, "wrap_mode": "clamp",
                     "to_world": _transform(to_world)},
-        "scale": sigma_t,
+        "scale": 1.0 if spectral else sigma_t,
         "albedo": albedo_value,
-        "has_spectral_extinction": False,  # grey extinction: plain delta tracking
-        "phase": {"type": "hg", "g": g},
+        "has_spectral_extinction": spectral,  # False for grey extinction: plain delta tracking
+        "phase": {"type": "rayleigh"} if phase_type == "rayleigh" else {"type": "hg", "g": g},
     }
     return medium, lo, hi
 
@@ -289,7 +311,7 @@ def scene_dict(desc: dict, spp: int, max_depth: int) -> dict:
 
     boxes = []
     for n, m in enumerate(desc.get("media") or []):
-        if float(np.max(np.asarray(m["density"]), initial=0.0)) * float(m["sigma_t"]) <= 0:
+        if float(np.max(np.asarray(m["density"]), initial=0.0)) * float(np.max(m["sigma_t"])) <= 0:
             medium_lattice(m)
             continue  # an empty medium changes nothing (and a zero majorant is best avoided)
         medium, lo, hi = _medium_dict(m)

@@ -2,9 +2,10 @@
 // scattering β_R ∝ λ⁻⁴ (5.802, 13.558, 33.1 ×10⁻⁶ m⁻¹ at 680 / 550 / 440 nm, the RGB
 // channels) with phase (3/16π)(1 + cos²θ), Mie scattering 3.996×10⁻⁶ and extinction
 // 4.44×10⁻⁶ m⁻¹ with Henyey–Greenstein g = 0.8, each falling off as ρ(h) = e^{−h/H}
-// (H = 8000 m, 1200 m) with the altitude h = y − sea_level. The air fills the space below
-// `top` (the scene's highest point unless set): the sky model is the light arriving at that
-// ceiling (docs/decisions.md). No voxels: the optical depth along a ray has a closed form,
+// (H = 8000 m, 1200 m) with the altitude h = y − sea_level. The air fills the slab between a
+// floor (the scene's lowest point or sea level) and a ceiling `top` (5 km above the scene's
+// highest point unless set): the sky model is the light arriving at that slab from outside,
+// its ground below the floor (docs/decisions.md). No voxels: the optical depth along a ray has a closed form,
 //   τ(t0, t1) = β H (ρ(h(t0)) − ρ(h(t1))) / d_y   (β ρ(h) L where d_y = 0),
 // free flight is sampled against a piecewise-constant majorant (the density at each
 // piece's lowest point), and transmittance is exact.
@@ -26,6 +27,7 @@ struct Atmosphere {
   float rayleigh_height = 8000.0f, mie_height = 1200.0f;  ///< scale heights, m
   float sea_level = 0.0f;                                 ///< y of altitude 0
   float top = 1e30f;                                      ///< y of the ceiling
+  float bottom = -1e30f;  ///< y of the floor: a ray that falls past it without meeting the scene sees the sky model's ground
 
   /// @brief The lowest altitude the density follows (below it the density stays constant):
   /// keeps e^{−h/H} finite for rays that dive far below sea level.
@@ -40,12 +42,19 @@ struct Atmosphere {
     return std::max({rayleigh.x, rayleigh.y, rayleigh.z}) * rayleigh_density(y) + mie_extinction * mie_density(y);
   }
 
-  /// @brief The part [t0, t1] of o + t·d that lies below the ceiling (false if none).
+  /// @brief The part [t0, t1] of o + t·d that lies between the floor and the ceiling (false
+  /// if none).
   bool clip(float oy, float dy, float& t0, float& t1) const {
     if (!enabled) return false;
-    if (dy > 0.0f) t1 = std::min(t1, (top - oy) / dy);
-    else if (dy < 0.0f) t0 = std::max(t0, (top - oy) / dy);
-    else if (oy > top) return false;
+    if (dy > 0.0f) {
+      t1 = std::min(t1, (top - oy) / dy);
+      t0 = std::max(t0, (bottom - oy) / dy);
+    } else if (dy < 0.0f) {
+      t0 = std::max(t0, (top - oy) / dy);
+      t1 = std::min(t1, (bottom - oy) / dy);
+    } else if (oy > top || oy < bottom) {
+      return false;
+    }
     return t1 > t0;
   }
 
@@ -72,8 +81,19 @@ struct Atmosphere {
 
   /// @brief The majorant pieces along a ray: [t, t_next) with σ̄ the largest σ_t in it (at
   /// its lowest point); a piece spans at most 0.4 Mie scale heights in altitude, so σ̄ is
-  /// within e^{0.4} ≈ 1.5 of σ_t everywhere on it.
+  /// within e^{0.4} ≈ 1.5 of σ_t everywhere on it. A rising ray's air ends (σ̄ = 0 to t_end)
+  /// where the optical depth left above it is below 1e-7.
   float next_piece(float oy, float dy, float t, float t_end, float& sigma) const {
+    if (dy > 0.0f) {
+      // rising: once all the air still ahead holds an optical depth below 1e-7, it ends here
+      const float y = oy + dy * t;
+      const float rest = (std::max({rayleigh.x, rayleigh.y, rayleigh.z}) * rayleigh_height * rayleigh_density(y) +
+                          mie_extinction * mie_height * mie_density(y)) / dy;
+      if (rest < 1e-7f) {
+        sigma = 0.0f;
+        return t_end;
+      }
+    }
     const float step = std::fabs(dy) > 1e-12f ? 0.4f * mie_height / std::fabs(dy) : t_end - t;
     const float t_next = std::min(t_end, t + step);
     const float y_low = dy >= 0.0f ? oy + dy * t : oy + dy * t_next;

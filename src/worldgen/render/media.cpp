@@ -178,7 +178,7 @@ MediumPoint MediaTracker::at(const Vec3f& p, int32_t water) const {
   }
   if (water >= 0) add(m_media.coefficients(water), 1.0f);
   const Atmosphere& air = m_media.atmosphere();
-  if (air.enabled && p.y < air.top) {
+  if (air.enabled && p.y < air.top && p.y > air.bottom) {
     const float rho_r = air.rayleigh_density(p.y), rho_m = air.mie_density(p.y);
     add_part({}, air.rayleigh * rho_r, MediumPoint::kRayleigh);
     add_part(Rgb((air.mie_extinction - air.mie_scattering) * rho_m), Rgb(air.mie_scattering * rho_m), air.mie_g);

@@ -318,8 +318,8 @@ Rgb RaycastWorker::volume_transmittance_at(float t) const {
   return it == m_profile.begin() ? Rgb(1.0f) : std::prev(it)->second;
 }
 
-// The air's single scattering along [tmin, t_end] (SPEC.md §6b), by stratified samples in
-// distance: at each, the sun's light through everything toward it (terrain, volumes and the
+// The air's single scattering along [tmin, t_end] (SPEC.md §6b), by stratified samples of
+// distance (dense where little air lies in front): at each, the sun's light through everything toward it (terrain, volumes and the
 // air itself: god rays under a broken deck) with Rayleigh's and Mie's phases, and the sky's
 // mean radiance (isotropic, unshadowed); dimmed by the air and the volumes in front.
 // `T_air` gets the air's transmittance over the whole piece.
@@ -333,23 +333,51 @@ Rgb RaycastWorker::integrate_air(const Vec3f& o, const Vec3f& d, float tmin, flo
   // a ray that never leaves the air: its end where the air has hidden everything (red, the
   // most transparent channel, past an optical depth of 9)
   if (b >= kInf) {
-    float hi = 1e3f;
-    while (hi < 1e8f && air.optical_depth(o, d, a, a + hi).x < 9.0f) hi *= 2.0f;
+    float lo = 0.0f, hi = 1e3f;
+    while (hi < 1e8f && air.optical_depth(o, d, a, a + hi).x < 9.0f) {
+      lo = hi;
+      hi *= 2.0f;
+    }
+    for (int k = 0; k < 20; ++k) {  // to within 1e-6 of the doubling's last step
+      const float mid = 0.5f * (lo + hi);
+      (air.optical_depth(o, d, a, a + mid).x < 9.0f ? lo : hi) = mid;
+    }
     b = a + hi;
   }
   T_air = air.transmittance(o, d, a, b);
   if (!allowed(depth + 1)) return {};
-  // samples: about one per 0.02 of green optical depth, 4 to 16
-  const float tau = air.optical_depth(o, d, a, b).y;
-  const int n = std::clamp(int(std::ceil(tau / 0.02f)), 4, 16);
-  const float dt = (b - a) / float(n);
+  // samples: about one per 0.02 of green optical depth, 4 to 16, drawn in proportion to the
+  // green channel's σ_t·T (stratified in 1 − T, the optical depth inverted by Newton steps),
+  // so long rays put their samples where the air is still seen
+  const double tau_total = air.optical_depth(o, d, a, b).y;
+  if (!(tau_total > 1e-7)) return {};
+  const int n = std::clamp(int(std::ceil(tau_total / 0.02)), 4, 16);
+  const double span = -std::expm1(-tau_total);  // 1 − T over [a, b]
   volume::MarchOptions shadow = m_in.march;
   shadow.inside_water = inside_water;
   const Rgb sky_mean = m_sky_mean;
   Rgb L{};
+  double lo = 0.0;  // the strata are in order: each inversion starts from the last
   for (int i = 0; i < n; ++i) {
-    const float t = a + dt * (float(i) + sampler.get1d());
+    const double u = (double(i) + double(sampler.get1d())) / double(n);
+    const double target = -std::log1p(-u * span);  // the optical depth to reach
+    double s_lo = lo, s_hi = double(b - a), s_t = lo;
+    for (int k = 0; k < 30; ++k) {
+      const double f = double(air.optical_depth(o, d, a, a + float(s_t)).y) - target;
+      if (std::fabs(f) < 1e-6 * target + 1e-9) break;
+      (f < 0 ? s_lo : s_hi) = s_t;
+      const double sig = double(air.sigma_t(o.y + d.y * (a + float(s_t))).y);
+      double next = sig > 0.0 ? s_t - f / sig : 0.5 * (s_lo + s_hi);
+      if (!(next > s_lo && next < s_hi)) next = 0.5 * (s_lo + s_hi);  // Newton left the bracket
+      s_t = next;
+    }
+    lo = s_t;
+    const float t = a + float(s_t);
     const Vec3f x = o + d * t;
+    // 1 / (n · pdf), pdf = σ_g(t) e^{−τ_g(t)} / (1 − T)
+    const double sig_g = double(air.sigma_t(x.y).y);
+    if (!(sig_g > 0.0)) continue;
+    const float dt = float(span / (double(n) * sig_g * std::exp(-target)));
     const float rho_r = air.rayleigh_density(x.y), rho_m = air.mie_density(x.y);
     const Rgb ray_s = air.rayleigh * rho_r, mie_s(air.mie_scattering * rho_m);
     Rgb src = (ray_s + mie_s) * sky_mean;

@@ -73,7 +73,7 @@ render::RenderScene make_render_scene(const Scene& scene, const World& world) {
   } else {
     rs.sky = render::Sky(f3(sd.zenith), f3(sd.horizon));
   }
-  // the air: its ceiling defaults to the scene's highest point (volumes, finite objects, camera)
+  // the air: its ceiling defaults to above the scene's highest point (volumes, finite objects, camera)
   if (scene.atmosphere.enabled) {
     const AtmosphereDesc& a = scene.atmosphere;
     render::Atmosphere& air = rs.atmosphere;
@@ -82,13 +82,27 @@ render::RenderScene make_render_scene(const Scene& scene, const World& world) {
     air.mie_scattering *= float(a.haze);
     air.mie_extinction *= float(a.haze);
     air.sea_level = float(a.sea_level);
-    double top = c.position.y;
-    for (const auto& v : scene.volumes) top = std::max(top, v.box.hi.y);
-    for (const auto& o : scene.objects) {
-      if (o.shape == "sphere") top = std::max(top, o.center.y + o.radius);
-      else if (o.shape == "box") top = std::max(top, o.box.hi.y);
+    double top = c.position.y, bottom = std::min(c.position.y, a.sea_level);
+    for (const auto& v : scene.volumes) {
+      top = std::max(top, v.box.hi.y);
+      bottom = std::min(bottom, v.box.lo.y);
     }
-    air.top = float(a.top.value_or(top));
+    for (const auto& o : scene.objects) {
+      if (o.shape == "sphere") {
+        top = std::max(top, o.center.y + o.radius);
+        bottom = std::min(bottom, o.center.y - o.radius);
+      } else if (o.shape == "box") {
+        top = std::max(top, o.box.hi.y);
+        bottom = std::min(bottom, o.box.lo.y);
+      } else if (o.shape == "plane") {
+        bottom = std::min(bottom, o.point.y);
+      }
+    }
+    air.bottom = float(bottom);
+    // 5 km above the scene's highest point: rays just above the horizon then cross as much air
+    // as rays just below it (no seam at the horizon), and the sky model's own air is counted
+    // twice only along that margin (docs/decisions.md)
+    air.top = float(a.top.value_or(top + 5000.0));
   }
   for (const auto& l : scene.lights) {
     render::Light r;
@@ -122,8 +136,11 @@ render::RenderScene make_render_scene(const Scene& scene, const World& world) {
     else if (o.shape == "mesh") {
       try {
         auto mesh = io::read_mesh(o.file);
-        if (rs.atmosphere.enabled && !scene.atmosphere.top)
-          for (const auto& q : mesh.positions) rs.atmosphere.top = std::max(rs.atmosphere.top, q.y);
+        if (rs.atmosphere.enabled)
+          for (const auto& q : mesh.positions) {
+            if (!scene.atmosphere.top) rs.atmosphere.top = std::max(rs.atmosphere.top, q.y + 5000.0f);
+            rs.atmosphere.bottom = std::min(rs.atmosphere.bottom, q.y);
+          }
         rs.geometry->add_mesh(std::move(mesh), o.material);
       } catch (const InputError& e) {
         throw KeyError(scene.file.string(), fmt::format("object[{}].file", i), e.what());
@@ -182,6 +199,9 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
   rep.integrator = integrator;
   rep.spp_asked = spp;
   rep.time_limit = time_limit;
+  if (scene.sky.model == "physical" && opt.log)
+    opt.log(fmt::format("{}: the sun at elevation {:.2f}°, azimuth {:.2f}°{}", file, scene.sky.sun_elevation, scene.sky.sun_azimuth,
+                        scene.sky.sun_elevation < 0 ? " (below the horizon: no sun, a twilight sky)" : ""));
   const World world = bake_world(scene, opt.progress);
   rep.bake_seconds = since(t0);
 

@@ -197,7 +197,11 @@ void resolve_sun(TomlReader root, Scene& scene) {
     l.from_sky = true;
     scene.lights.push_back(l);
   }
-  if (!s.located) s.sun_elevation = std::asin(std::clamp(s.sun_direction.y, -1.0, 1.0)) * 180.0 / M_PI;
+  if (!s.located) {
+    // the direction's angles, azimuth clockwise from north (−z) through east (+x)
+    s.sun_elevation = std::asin(std::clamp(s.sun_direction.y, -1.0, 1.0)) * 180.0 / M_PI;
+    s.sun_azimuth = std::fmod(std::atan2(s.sun_direction.x, -s.sun_direction.z) * 180.0 / M_PI + 360.0, 360.0);
+  }
 }
 
 LightDesc parse_light(TomlReader r) {
