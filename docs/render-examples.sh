@@ -8,6 +8,8 @@ wg=./build/apps/cli/worldgen
 render() { "$wg" render "$@" 2>/dev/null | tail -1; }
 render scenes/default.toml -o docs/images/default.png --spp 4
 render scenes/default.toml -o docs/images/default_volpath.png --integrator volpath --width 480 --height 270 --spp 256
+render scenes/valley_sunset.toml -o docs/images/valley_sunset.png --width 480 --height 270 --spp 4
+render scenes/valley_sunset.toml -o docs/images/valley_sunset_volpath.png --integrator volpath --width 480 --height 270 --spp 256
 render scenes/cumulus_study.toml -o docs/images/cumulus_study.png --width 480 --height 270 --spp 4
 render scenes/cumulus_study.toml -o docs/images/cumulus_study_volpath.png --integrator volpath --width 480 --height 270 --spp 512
 render scenes/procedural.toml -o docs/images/procedural.png --width 480 --height 270 --spp 4

@@ -2,7 +2,7 @@
 # The main job on a fresh Debian 12 machine (as root): install what is missing, build, bake
 # the built-in default scene into out/default/ (one .vdb per volume, the valley's mesh, a
 # JSON report), render a preview with the paper's hybrid ray tracer to out/default.png (about
-# 20 s on 2 cores), then refine the physically based render (multiple scattering) for a minute
+# 30 s on 2 cores), then refine the physically based render (multiple scattering) for a minute
 # into out/default-volpath.png (written every 5 s while it refines).
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -48,13 +48,13 @@ std::string RenderReport::to_json() const {
       "  \"render_seconds\": {:.3f},\n  \"light_cache_seconds\": {:.3f},\n  \"rays\": {},\n  \"rays_per_second\": {:.0f},\n"
       "  \"camera_rays\": {},\n  \"shadow_rays\": {},\n  \"secondary_rays\": {},\n  \"light_cache_rays\": {},\n"
       "  \"volume_march_seconds\": {:.3f},\n  \"geometry_seconds\": {:.3f},\n  \"scatter_events\": {},\n  \"surface_events\": {},\n"
-      "  \"tracking_steps\": {},\n  \"null_collisions\": {},\n  \"majorant_tightness\": {:.4f},\n  \"majorant_segments\": {},\n  \"render_memory_bytes\": {},\n  \"exposure_ev\": {:.4f}\n}}\n",
+      "  \"tracking_steps\": {},\n  \"null_collisions\": {},\n  \"majorant_tightness\": {:.4f},\n  \"majorant_segments\": {},\n  \"render_memory_bytes\": {},\n  \"exposure_ev\": {}\n}}\n",
       scene, image, integrator, width, height, spp, spp_asked, time_limit, stats.interrupted ? "true" : "false", stats.passes, seconds,
       bake_seconds, setup_seconds, stats.seconds, stats.cache_seconds, rays(), rays_per_second(), stats.camera_rays, stats.shadow_rays,
       stats.secondary_rays, stats.cache_rays, stats.volume_seconds, stats.geometry_seconds, stats.scatter_events, stats.surface_events,
       stats.tracking_steps, stats.null_collisions,
       stats.tracking_steps > 0 ? stats.tightness_sum / double(stats.tracking_steps) : 0.0, stats.majorant_segments, stats.memory_bytes,
-      exposure_ev);
+      exposure_ev ? fmt::format("{:.4f}", *exposure_ev) : std::string("null"));
 }
 
 render::RenderScene make_render_scene(const Scene& scene, const World& world) {
@@ -248,7 +248,9 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
       // the display image: exposure (fixed or from this film) and the tone curve; EXR keeps radiance
       std::vector<float> px = film.rgb;
       const size_t n = px.size() / 3;
-      const float ev = scene.camera.auto_exposure ? render::auto_exposure_ev(px.data(), n) : float(scene.camera.exposure);
+      // auto: within the range a scene may set by hand (a night stays dark, not grey)
+      const float ev = scene.camera.auto_exposure ? std::clamp(render::auto_exposure_ev(px.data(), n), -30.0f, 30.0f)
+                                                  : float(scene.camera.exposure);
       rep.exposure_ev = ev;
       render::tone_map(px.data(), n, render::exposure_scale(ev), scene.camera.tone == "aces" ? render::ToneCurve::Aces : render::ToneCurve::None);
       io::write_image(stage(opt.image), film.width, film.height, 3, px);

@@ -38,7 +38,7 @@ struct RenderReport {
   double time_limit = 0;
   double seconds = 0, bake_seconds = 0, setup_seconds = 0;
   render::RenderStats stats;
-  double exposure_ev = 0;  ///< the PNG's exposure (the auto exposure's choice where asked)
+  std::optional<double> exposure_ev;  ///< the PNG's exposure (the auto exposure's choice where asked); none for EXR
   std::vector<std::string> files;
   std::string to_json() const;
   uint64_t rays() const { return stats.rays(); }

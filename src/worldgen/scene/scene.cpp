@@ -81,7 +81,8 @@ void parse_camera(TomlReader r, CameraDesc& c) {
   c.width = int(r.integer("width", c.width, 1, 16384));
   c.height = int(r.integer("height", c.height, 1, 16384));
   if (r.is_string("exposure")) {
-    r.string("exposure", "auto", {"auto"});
+    if (r.string("exposure", "auto") != "auto")
+      r.fail("exposure", fmt::format("must be a number of EV in [-30, 30] or \"auto\", got \"{}\"", *r.opt_string("exposure")));
     c.auto_exposure = true;
   } else if (r.has("exposure")) {
     c.exposure = r.number("exposure", 0.0, -30.0, 30.0, "EV (or \"auto\")");
