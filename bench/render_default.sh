@@ -2,7 +2,7 @@
 # The default scene at 640 × 360: raycast at 4 spp on 1 and 2 threads (seconds, rays per
 # second, the share of the render threads' time spent marching volumes vs in Embree), and
 # volpath at 16 and 64 spp on 2 threads (seconds; noise as the relative RMSE between two
-# seeds, divided by √2, over the image).
+# seeds, divided by √2, over the image); and raycast without the air, for what it costs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=$(mktemp -d)
@@ -21,6 +21,17 @@ print(f"raycast, threads {t}: {r['seconds']:.2f} s total ({r['bake_seconds']:.2f
       f"volume marching, {100 * r['geometry_seconds'] / march:.1f} % Embree")
 PY
 done
+# what the air costs raycast: the same render without the [atmosphere] table
+sed -e "s|\.\./data/|$PWD/data/|" -e 's/^\[atmosphere\]/[atmosphere_off]/' -e '/^\[atmosphere_off\]/,/^$/d' scenes/default.toml > "$out/noair.toml"
+./build/apps/cli/worldgen render "$out/noair.toml" -o "$out/n.png" --width 640 --height 360 --spp 4 --threads 2 \
+  --report "$out/n.json" >/dev/null 2>&1
+python3 - "$out/n.json" "$out/r2.json" <<'PY'
+import json, sys
+n, a = (json.load(open(p)) for p in sys.argv[1:3])
+print(f"raycast, 2 threads, without the air: {n['seconds']:.2f} s total ({n['render_seconds'] - n['light_cache_seconds']:.2f} render), "
+      f"with it {a['seconds']:.2f} s ({a['render_seconds'] - a['light_cache_seconds']:.2f} render): the air's single scattering "
+      f"costs {a['render_seconds'] - a['light_cache_seconds'] - (n['render_seconds'] - n['light_cache_seconds']):.2f} s")
+PY
 for spp in 16 64; do
   for seed in 1 2; do
     ./build/apps/cli/worldgen render scenes/default.toml -o "$out/v$seed.exr" --integrator volpath --spp "$spp" --seed "$seed" \

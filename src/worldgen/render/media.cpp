@@ -155,7 +155,7 @@ float MediaTracker::dense_lookup(const Media::Dense& dn, const Vec3f& p, int32_t
   return (c00 * (1 - v) + c10 * v) * (1 - w) + (c01 * (1 - v) + c11 * v) * w;
 }
 
-MediumPoint MediaTracker::at(const Vec3f& p, int32_t water) const {
+MediumPoint MediaTracker::at(const Vec3f& p, int32_t water, bool with_air) const {
   MediumPoint mp;
   const auto add_part = [&](const Rgb& sa, const Rgb& ss, float g) {
     mp.sigma_a += sa;
@@ -178,7 +178,7 @@ MediumPoint MediaTracker::at(const Vec3f& p, int32_t water) const {
   }
   if (water >= 0) add(m_media.coefficients(water), 1.0f);
   const Atmosphere& air = m_media.atmosphere();
-  if (air.enabled && p.y < air.top && p.y > air.bottom) {
+  if (with_air && air.enabled && p.y < air.top && p.y > air.bottom) {
     const float rho_r = air.rayleigh_density(p.y), rho_m = air.mie_density(p.y);
     add_part({}, air.rayleigh * rho_r, MediumPoint::kRayleigh);
     add_part(Rgb((air.mie_extinction - air.mie_scattering) * rho_m), Rgb(air.mie_scattering * rho_m), air.mie_g);

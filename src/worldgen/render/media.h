@@ -100,11 +100,12 @@ class MediaTracker {
   /// Calls `collide(t, p, σ̄)` at each; it returns false to stop. Returns true when the ray
   /// reached tmax (no stop). Because the majorant is one value for all channels, T_maj
   /// cancels out of every estimator and is not passed.
+  /// `air` false leaves the air out (a caller that takes its transmittance in closed form).
   template <typename Collide>
-  bool track(const Vec3f& o, const Vec3f& d, float tmax, int32_t water, Sampler& sampler, Collide&& collide);
+  bool track(const Vec3f& o, const Vec3f& d, float tmax, int32_t water, Sampler& sampler, Collide&& collide, bool air = true);
 
-  /// @brief The media at world point p (on a ray being tracked).
-  MediumPoint at(const Vec3f& p, int32_t water) const;
+  /// @brief The media at world point p (on a ray being tracked); `air` as for track().
+  MediumPoint at(const Vec3f& p, int32_t water, bool air = true) const;
 
   TrackingCounters counters;
 
@@ -150,7 +151,7 @@ class MediaTracker {
 };
 
 template <typename Collide>
-bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t water, Sampler& sampler, Collide&& collide) {
+bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t water, Sampler& sampler, Collide&& collide, bool with_air) {
   const float sigma_w = water >= 0 ? m_media.coefficients(water).sigma_max : 0.0f;
   start(o, d, tmax);
   float t0, t1, sigma;
@@ -158,7 +159,7 @@ bool MediaTracker::track(const Vec3f& o, const Vec3f& d, float tmax, int32_t wat
   // the air below its ceiling: [air0, air1), in majorant pieces ending at air_end
   const Atmosphere& air = m_media.atmosphere();
   float air0 = 0.0f, air1 = tmax, air_end = -1.0f, air_sigma = 0.0f;
-  const bool has_air = air.clip(o.y, d.y, air0, air1);
+  const bool has_air = with_air && air.clip(o.y, d.y, air0, air1);
   if (!grids && sigma_w <= 0.0f && !has_air) return true;  // nothing along the ray
   float t = 0.0f;
   // the optical depth to the next tentative collision, −ln(1 − u), spent across segments

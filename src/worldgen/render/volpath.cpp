@@ -135,9 +135,11 @@ Rgb VolpathWorker::transmittance(const Vec3f& p, const Vec3f& dir, float dist, i
                                  Rgb& r_u, bool surfaces) {
   ++m_shadow;
   if (surfaces && surface_between(m_s, p, dir, dist, water >= 0, m_in.media.filter())) return {};
-  Rgb T(1.0f);
+  // the air's share in closed form (no sampling: the path pdfs r_u, r_l do not change); the
+  // voxels' and water's by ratio tracking
+  Rgb T = m_s.atmosphere.transmittance(p, dir, 0.0f, dist);
   m_tracker.track(p, dir, dist, water, sampler, [&](float, const Vec3f& x, float sigma_maj) {
-    const MediumPoint mp = m_tracker.at(x, water);
+    const MediumPoint mp = m_tracker.at(x, water, false);
     const Rgb sigma_n = max(Rgb(sigma_maj) - mp.sigma_t(), Rgb(0.0f));
     // ratio tracking with the majorant as the sampling density (pdf = T_maj·σ̄, T_maj cancels)
     T = T * sigma_n / sigma_maj;
@@ -150,7 +152,7 @@ Rgb VolpathWorker::transmittance(const Vec3f& p, const Vec3f& dir, float dist, i
       else T = T / 0.25f;
     }
     return !is_black(T);
-  });
+  }, false);
   return T;
 }
 
