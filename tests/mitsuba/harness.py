@@ -48,7 +48,7 @@ Conventions reproduced (each one is checked by test_harness.py against a closed 
   (Mitsuba's volpath then tracks one channel, picked per path, with spectral weights); a
   scalar keeps the grey grid and plain delta tracking. Phase "rayleigh": Mitsuba's `rayleigh`
   plugin, (3/16pi)(1 + cos^2 theta); "g" is then ignored. (The voxel and sigma_t triples are
-  checked by test_atmosphere.py's layered-grid transmittance against its closed form; the
+  checked by test_air_against_mitsuba.py's layered-grid transmittance against its closed form; the
   rayleigh phase only through its comparisons with our renderer.)
   "nearest": piecewise constant voxels. "trilinear": interpolation between voxel centres.
   Border "clamp" (default): between the outermost centres and the lattice's faces the edge
