@@ -1,7 +1,7 @@
 # One test binary from every *_test.cpp beside the code (pbrt), registered with CTest.
 file(GLOB_RECURSE WG_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/worldgen/*_test.cpp)
 add_executable(worldgen_tests ${WG_TEST_SOURCES})
-target_link_libraries(worldgen_tests PRIVATE wg_scene wg_render wg_geometry wg_io wg_volume wg_model wg_noise wg_core
+target_link_libraries(worldgen_tests PRIVATE wg_scene wg_sim wg_render wg_geometry wg_io wg_volume wg_model wg_noise wg_core
                       OpenVDB::openvdb Imath::Imath TBB::tbb GTest::gtest_main wg_warnings wg_optimize)
 target_compile_definitions(worldgen_tests PRIVATE WG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)

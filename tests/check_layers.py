@@ -14,7 +14,8 @@ ALLOWED = {
     "geometry": {"core", "geometry"},
     "io": {"core", "noise", "model", "volume", "io"},
     "render": {"core", "noise", "model", "volume", "geometry", "render"},
-    "scene": {"core", "noise", "model", "volume", "geometry", "io", "render", "scene"},
+    "sim": {"core", "noise", "model", "volume", "sim"},
+    "scene": {"core", "noise", "model", "volume", "geometry", "io", "render", "sim", "scene"},
 }
 # OpenVDB headers stay in these translation units (and tests): they cost seconds each to compile
 OPENVDB_OK = {"volume/bake.cpp", "volume/vdb_field.cpp", "volume/render_volume.cpp", "volume/grids_impl.h", "io/vdb_io.cpp"}
