@@ -17,6 +17,8 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(hwy REQUIRED)
+# the weather model's pressure solver (sparse conjugate gradients, deterministic)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # Debian's OpenImageIOConfig.cmake names a missing opencv4 include dir; pkg-config works.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 if(WG_BUILD_TESTS)

@@ -38,9 +38,9 @@ wg_library(render
   PUBLIC wg_geometry wg_volume wg_core
   PRIVATE TBB::tbb)
 wg_library(sim
-  SOURCES sim/thermo.cpp
+  SOURCES sim/thermo.cpp sim/projection.cpp
   PUBLIC wg_core
-  PRIVATE TBB::tbb)
+  PRIVATE TBB::tbb Eigen3::Eigen)
 wg_library(scene
   SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render_job.cpp
   PUBLIC wg_render wg_volume wg_model wg_core tomlplusplus::tomlplusplus

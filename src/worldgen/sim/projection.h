@@ -1,0 +1,40 @@
+// The pressure projection of the weather model's dynamics (SPEC.md §7a): the face velocities
+// made discretely divergence-free in the anelastic sense, Σ_faces ±ρ₀_f u_f = 0 in every
+// fluid cell, by subtracting the gradient of a pressure potential ψ that solves
+//   Σ_f ρ₀_f (ψ_c − ψ_nb) = −Σ_f ±ρ₀_f u*_f        (per fluid cell c),
+// u_f ← u*_f − (ψ_+ − ψ_−). Walls (bottom, top) and faces touching a solid cell carry no flow;
+// open lateral boundaries hold ψ = 0 outside (free outflow and inflow); periodic ones wrap.
+// Solved by Eigen's preconditioned conjugate gradients (single-threaded, so the result does
+// not depend on the thread count), warm-started from the previous step's ψ.
+#pragma once
+
+#include <memory>
+
+#include <worldgen/sim/grid.h>
+
+namespace wg::sim {
+
+struct ProjectionStats {
+  int iterations = 0;
+  double residual = 0;        ///< the solver's relative residual
+  double max_divergence = 0;  ///< after: max over fluid cells of |Σ_f ±ρ₀_f u_f| / ρ₀ (m/s)
+};
+
+class PressureProjection {
+ public:
+  /// @brief Builds the Poisson system for the grid, its solids, boundaries and base state.
+  PressureProjection(const GridShape& shape, const SolidMask& solid, Lateral lateral, const BaseState& base, double tolerance = 1e-10);
+  ~PressureProjection();
+  /// @brief Projects u in place. Returns the solver's figures.
+  ProjectionStats project(FaceVelocity& u);
+  /// @brief Max over fluid cells of |Σ_f ±ρ₀_f u_f| / ρ₀_cell (m/s): 0 for a divergence-free field.
+  double max_divergence(const FaceVelocity& u) const;
+  /// @brief Sets to 0 the velocities of walls and faces touching a solid cell.
+  void apply_walls(FaceVelocity& u) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m;
+};
+
+}  // namespace wg::sim

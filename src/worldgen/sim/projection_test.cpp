@@ -1,0 +1,133 @@
+// The pressure projection (SPEC.md §7a) against what it must do, whatever the solver: a
+// random wind made divergence-free to the solver's tolerance (closed, periodic and open
+// boxes, with solids, anelastic ρ₀ falling with height); a pure gradient removed entirely; a
+// wind already divergence-free (from a discrete stream function) left as it was; solid faces
+// and walls carrying no flow.
+#include <worldgen/sim/projection.h>
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace wg::sim {
+namespace {
+
+GridShape shape(int nx, int ny, int nz) { return {nx, ny, nz, 100.0, Vec3d(0.0)}; }
+
+BaseState anelastic(const GridShape& s) {
+  BaseState b;
+  for (int j = 0; j < s.ny; ++j) b.rho_cell.push_back(1.2 * std::exp(-(j + 0.5) * s.dx / 8000.0));
+  for (int j = 0; j <= s.ny; ++j) b.rho_face.push_back(1.2 * std::exp(-j * s.dx / 8000.0));
+  return b;
+}
+
+void randomise(FaceVelocity& u, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> d(-5.0, 5.0);
+  for (auto* f : {&u.u, &u.v, &u.w})
+    for (double& x : *f) x = d(rng);
+}
+
+double max_abs(const FaceVelocity& u) {
+  double m = 0;
+  for (auto* f : {&u.u, &u.v, &u.w})
+    for (double x : *f) m = std::max(m, std::fabs(x));
+  return m;
+}
+
+TEST(Projection, RandomWindBecomesDivergenceFree) {
+  const GridShape s = shape(12, 8, 10);
+  SolidMask solid(s);
+  // a ridge of solid cells along z
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < 3; ++j) solid.solid[s.index(5, j, k)] = solid.solid[s.index(6, j, k)] = 1;
+  for (Lateral lat : {Lateral::Periodic, Lateral::Open}) {
+    PressureProjection p(s, solid, lat, anelastic(s));
+    FaceVelocity u(s);
+    randomise(u, 3);
+    p.apply_walls(u);
+    const double before = p.max_divergence(u);
+    EXPECT_GT(before, 1.0);
+    const ProjectionStats st = p.project(u);
+    EXPECT_LT(st.max_divergence, 1e-7 * before) << (lat == Lateral::Open ? "open" : "periodic");
+    EXPECT_LT(st.iterations, 500);
+    // walls and solid faces carry nothing
+    for (int k = 0; k < s.nz; ++k)
+      for (int i = 0; i < s.nx; ++i) {
+        EXPECT_EQ(u.v[u.iv(i, 0, k)], 0.0);
+        EXPECT_EQ(u.v[u.iv(i, s.ny, k)], 0.0);
+      }
+    for (int k = 0; k < s.nz; ++k) {
+      EXPECT_EQ(u.u[u.iu(5, 1, k)], 0.0);
+      EXPECT_EQ(u.u[u.iu(7, 1, k)], 0.0);
+      EXPECT_EQ(u.v[u.iv(5, 3, k)], 0.0);
+    }
+    if (lat == Lateral::Periodic) {
+      for (int k = 0; k < s.nz; ++k)
+        for (int j = 0; j < s.ny; ++j) EXPECT_EQ(u.u[u.iu(0, j, k)], u.u[u.iu(s.nx, j, k)]);
+    }
+  }
+}
+
+TEST(Projection, APureGradientIsRemoved) {
+  // u_f = ψ0_+ − ψ0_− inside a closed periodic box: all of it is gradient
+  const GridShape s = shape(10, 6, 8);
+  const SolidMask solid(s);
+  BaseState b = anelastic(s);
+  PressureProjection p(s, solid, Lateral::Periodic, b);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> d(-3.0, 3.0);
+  std::vector<double> psi(s.cells());
+  for (double& x : psi) x = d(rng);
+  FaceVelocity u(s);
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        const double c = psi[s.index(i, j, k)];
+        u.u[u.iu(i + 1, j, k)] = psi[s.index((i + 1) % s.nx, j, k)] - c;
+        u.w[u.iw(i, j, k + 1)] = psi[s.index(i, j, (k + 1) % s.nz)] - c;
+        if (j + 1 < s.ny) u.v[u.iv(i, j + 1, k)] = psi[s.index(i, j + 1, k)] - c;
+      }
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j) u.u[u.iu(0, j, k)] = u.u[u.iu(s.nx, j, k)];
+  for (int j = 0; j < s.ny; ++j)
+    for (int i = 0; i < s.nx; ++i) u.w[u.iw(i, j, 0)] = u.w[u.iw(i, j, s.nz)];
+  // the anelastic operator weighs faces by ρ₀: a gradient of ψ is what it removes only for
+  // constant ρ₀ — use the Boussinesq base state here
+  std::fill(b.rho_cell.begin(), b.rho_cell.end(), 1.0);
+  std::fill(b.rho_face.begin(), b.rho_face.end(), 1.0);
+  PressureProjection q(s, solid, Lateral::Periodic, b);
+  const double before = max_abs(u);
+  q.project(u);
+  EXPECT_LT(max_abs(u), 1e-7 * before);
+}
+
+TEST(Projection, ADivergenceFreeWindIsLeftAsItWas) {
+  // from a stream function in the x–y plane, zero on the walls: u = ∂ψ/∂y, v = −∂ψ/∂x on
+  // faces, (ρ₀ u) divergence-free in the discrete sense when ρ₀ weighs the stream function
+  const GridShape s = shape(16, 8, 4);
+  const SolidMask solid(s);
+  BaseState b = anelastic(s);
+  PressureProjection p(s, solid, Lateral::Periodic, b);
+  // ψ at cell corners (i, j) in [0, nx] × [0, ny], zero at j = 0 and j = ny, periodic in i
+  std::vector<double> psi(size_t(s.nx + 1) * size_t(s.ny + 1), 0.0);
+  for (int j = 1; j < s.ny; ++j)
+    for (int i = 0; i <= s.nx; ++i) psi[size_t(j) * size_t(s.nx + 1) + size_t(i)] = std::sin(2 * M_PI * (i % s.nx) / s.nx) * std::sin(M_PI * j / s.ny) * 50.0;
+  const auto P = [&](int i, int j) { return psi[size_t(j) * size_t(s.nx + 1) + size_t(i)]; };
+  FaceVelocity u(s);
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i <= s.nx; ++i) u.u[u.iu(i, j, k)] = (P(i, j + 1) - P(i, j)) / b.rho_cell[size_t(j)];
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j <= s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) u.v[u.iv(i, j, k)] = -(P(i + 1, j) - P(i, j)) / b.rho_face[size_t(j)];
+  const FaceVelocity before = u;
+  EXPECT_LT(p.max_divergence(u), 1e-12);
+  p.project(u);
+  for (size_t n = 0; n < u.u.size(); ++n) EXPECT_NEAR(u.u[n], before.u[n], 1e-9);
+  for (size_t n = 0; n < u.v.size(); ++n) EXPECT_NEAR(u.v[n], before.v[n], 1e-9);
+}
+
+}  // namespace
+}  // namespace wg::sim
