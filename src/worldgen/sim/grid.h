@@ -64,6 +64,8 @@ struct SolidMask {
 /// [0, ny)) and per face row (j in [0, ny]), kg/m³. A Boussinesq run holds it constant.
 struct BaseState {
   std::vector<double> rho_cell, rho_face;
+  std::vector<double> p_cell;      ///< hydrostatic pressure at cell centres, Pa (for the moist physics)
+  std::vector<double> exner_cell;  ///< π = (p / p₀)^κ at cell centres: T = θ·π
 };
 
 }  // namespace wg::sim

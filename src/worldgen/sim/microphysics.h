@@ -1,0 +1,40 @@
+// Warm-rain microphysics of the weather model, one time step per cell (SPEC.md §7a, the
+// DCMIP-2016 Kessler routine's order): Kessler autoconversion and accretion (implicit in q_r,
+// as DCMIP), rain evaporation in subsaturated air (capped by the rain there is and by what
+// saturates the air), saturation adjustment iterated to convergence (latent heat into θ),
+// then sedimentation of rain at its terminal velocity, sub-cycled so that v_t·Δt ≤ 0.8·Δy,
+// in flux form: what leaves a cell enters the one below, and what meets the ground or a
+// solid cell is added to that column's precipitation. Every transfer is paired (what one
+// species loses another gains), so Σ ρ₀ (q_v + q_c + q_r) V + precipitation is conserved to
+// round-off, and T + (L_v/c_p) q_v is conserved by the phase changes.
+#pragma once
+
+#include <vector>
+
+#include <worldgen/sim/grid.h>
+#include <worldgen/sim/thermo.h>
+
+namespace wg::sim {
+
+struct MoistState {
+  ScalarField theta, qv, qc, qr;  ///< potential temperature (K) and mixing ratios (kg/kg)
+  explicit MoistState(const GridShape& s = {}) : theta(s), qv(s), qc(s), qr(s) {}
+};
+
+struct MicrophysicsStats {
+  double condensed = 0;     ///< kg of vapour turned to cloud (net, may be negative)
+  double rain_formed = 0;   ///< kg of cloud turned to rain
+  double evaporated = 0;    ///< kg of rain evaporated
+  double precipitated = 0;  ///< kg of rain that reached the ground this step
+  int sediment_substeps = 0;
+};
+
+/// @brief One step of the moist physics. `precipitation` holds, per ground column
+/// (i + k·nx), the kg of rain collected so far; it is added to.
+MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const BaseState& base, double dt,
+                                    std::vector<double>& precipitation, const Constants& k = {});
+
+/// @brief Σ ρ₀ (q_v + q_c + q_r) V over the fluid cells, kg, summed in a fixed order.
+double total_water(const MoistState& s, const SolidMask& solid, const BaseState& base);
+
+}  // namespace wg::sim
