@@ -1,0 +1,156 @@
+#include <worldgen/sim/dynamics.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace wg::sim {
+
+BaseState hydrostatic_base(const GridShape& s, const std::function<double(double)>& theta_bar, double surface_pressure,
+                           const Constants& k, std::vector<double>& theta_row) {
+  BaseState b;
+  const double pi0 = std::pow(surface_pressure / k.p0, k.kappa);
+  // π at faces by the midpoint rule over each cell (θ̄ at its centre), at centres by a half step
+  std::vector<double> pi_face(size_t(s.ny + 1));
+  pi_face[0] = pi0;
+  theta_row.assign(size_t(s.ny), 0.0);
+  for (int j = 0; j < s.ny; ++j) {
+    const double th = theta_bar((j + 0.5) * s.dx);
+    theta_row[size_t(j)] = th;
+    pi_face[size_t(j + 1)] = pi_face[size_t(j)] - k.g / (k.cp * th) * s.dx;
+  }
+  const auto rho_of = [&](double pi, double th) { return k.p0 * std::pow(pi, 1.0 / k.kappa) / (k.Rd * th * pi); };
+  for (int j = 0; j < s.ny; ++j) {
+    const double th = theta_row[size_t(j)], pi = pi_face[size_t(j)] - k.g / (k.cp * th) * 0.5 * s.dx;
+    b.exner_cell.push_back(pi);
+    b.p_cell.push_back(k.p0 * std::pow(pi, 1.0 / k.kappa));
+    b.rho_cell.push_back(rho_of(pi, th));
+  }
+  for (int j = 0; j <= s.ny; ++j) {
+    const double th = theta_bar(j * s.dx);
+    b.rho_face.push_back(rho_of(pi_face[size_t(j)], th));
+  }
+  return b;
+}
+
+namespace {
+
+// trilinear sample of a lattice of values at integer positions (fi, fj, fk) ∈ [0, n) per axis,
+// the lattice's point (0,0,0) at world offset `off` (in cells); periodic axes wrap, others clamp
+struct Lattice {
+  const std::vector<double>* v;
+  int n[3];
+  double off[3];
+  bool wrap[3];
+  double at(int i, int j, int k) const { return (*v)[(size_t(k) * size_t(n[1]) + size_t(j)) * size_t(n[0]) + size_t(i)]; }
+  double sample(const double q[3]) const {
+    int lo[3], hi[3];
+    double f[3];
+    for (int a = 0; a < 3; ++a) {
+      double x = q[a] - off[a];
+      if (wrap[a]) {
+        // the lattice repeats every n[a] − 1 points when its first and last coincide (faces),
+        // every n[a] for cell-type lattices: the caller sets n to the period
+        const double period = double(n[a]);
+        x = std::fmod(x, period);
+        if (x < 0) x += period;
+        const int i0 = int(std::floor(x));
+        f[a] = x - i0;
+        lo[a] = i0 % n[a];
+        hi[a] = (i0 + 1) % n[a];
+      } else {
+        x = std::clamp(x, 0.0, double(n[a] - 1));
+        const int i0 = std::min(int(std::floor(x)), n[a] - 1);
+        f[a] = x - i0;
+        lo[a] = i0;
+        hi[a] = std::min(i0 + 1, n[a] - 1);
+      }
+    }
+    double r = 0.0;
+    for (int c = 0; c < 8; ++c) {
+      const int i = (c & 1) ? hi[0] : lo[0], j = (c & 2) ? hi[1] : lo[1], k = (c & 4) ? hi[2] : lo[2];
+      const double w = ((c & 1) ? f[0] : 1 - f[0]) * ((c & 2) ? f[1] : 1 - f[1]) * ((c & 4) ? f[2] : 1 - f[2]);
+      r += w * at(i, j, k);
+    }
+    return r;
+  }
+  double sample_point(const Vec3d& p, const GridShape& s) const {
+    const double q[3] = {(p.x - s.origin.x) / s.dx, (p.y - s.origin.y) / s.dx, (p.z - s.origin.z) / s.dx};
+    return sample(q);
+  }
+};
+
+// the three face lattices; a periodic x lattice of u uses nx points (face nx ≡ face 0)
+struct Lattices {
+  Lattice lu, lv, lw;
+  std::vector<double> u_periodic, w_periodic;
+  Lattices(const FaceVelocity& u, Lateral lat) {
+    const GridShape& s = u.shape;
+    const bool per = lat == Lateral::Periodic;
+    const std::vector<double>* pu = &u.u;
+    const std::vector<double>* pw = &u.w;
+    int nux = s.nx + 1, nwz = s.nz + 1;
+    if (per) {
+      // drop the duplicate last face so the lattice has period nx (and nz)
+      u_periodic.resize(size_t(s.nx) * size_t(s.ny) * size_t(s.nz));
+      for (int k = 0; k < s.nz; ++k)
+        for (int j = 0; j < s.ny; ++j)
+          for (int i = 0; i < s.nx; ++i) u_periodic[(size_t(k) * size_t(s.ny) + size_t(j)) * size_t(s.nx) + size_t(i)] = u.u[u.iu(i, j, k)];
+      w_periodic.assign(u.w.begin(), u.w.begin() + std::ptrdiff_t(size_t(s.nx) * size_t(s.ny) * size_t(s.nz)));
+      pu = &u_periodic;
+      pw = &w_periodic;
+      nux = s.nx;
+      nwz = s.nz;
+    }
+    lu = {pu, {nux, s.ny, s.nz}, {0.0, 0.5, 0.5}, {per, false, per}};
+    lv = {&u.v, {s.nx, s.ny + 1, s.nz}, {0.5, 0.0, 0.5}, {per, false, per}};
+    lw = {pw, {s.nx, s.ny, nwz}, {0.5, 0.5, 0.0}, {per, false, per}};
+  }
+  Vec3d at(const GridShape& s, const Vec3d& p) const {
+    const double q[3] = {(p.x - s.origin.x) / s.dx, (p.y - s.origin.y) / s.dx, (p.z - s.origin.z) / s.dx};
+    return {lu.sample(q), lv.sample(q), lw.sample(q)};
+  }
+};
+
+}  // namespace
+
+Vec3d sample_velocity(const FaceVelocity& u, Lateral lateral, const Vec3d& p) { return Lattices(u, lateral).at(u.shape, p); }
+
+void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
+  const GridShape& s = u.shape;
+  const Lattices L(u, lateral);
+  const auto trace = [&](const Vec3d& p) {
+    const Vec3d v1 = L.at(s, p);
+    const Vec3d mid = p - v1 * (0.5 * dt);
+    return p - L.at(s, mid) * dt;
+  };
+  FaceVelocity out = u;
+  const auto face = [&](double i, double j, double k) { return s.origin + Vec3d(i, j, k) * s.dx; };
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i <= s.nx; ++i) out.u[u.iu(i, j, k)] = L.lu.sample_point(trace(face(i, j + 0.5, k + 0.5)), s);
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j <= s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) out.v[u.iv(i, j, k)] = L.lv.sample_point(trace(face(i + 0.5, j, k + 0.5)), s);
+  for (int k = 0; k <= s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) out.w[u.iw(i, j, k)] = L.lw.sample_point(trace(face(i + 0.5, j + 0.5, k)), s);
+  u = std::move(out);
+}
+
+void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, const std::vector<double>& theta_v_bar, double dt,
+                  const Constants& k) {
+  const GridShape& g = u.shape;
+  const auto B = [&](int i, int j, int kk) {
+    const size_t c = g.index(i, j, kk);
+    const double tv = s.theta.v[c] * (1.0 + 0.61 * s.qv.v[c]), tb = theta_v_bar[size_t(j)];
+    return k.g * (tv - tb) / tb - k.g * (s.qc.v[c] + s.qr.v[c]);
+  };
+  for (int kk = 0; kk < g.nz; ++kk)
+    for (int j = 1; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        if (solid.at(i, j, kk) || solid.at(i, j - 1, kk)) continue;
+        u.v[u.iv(i, j, kk)] += dt * 0.5 * (B(i, j - 1, kk) + B(i, j, kk));
+      }
+}
+
+}  // namespace wg::sim

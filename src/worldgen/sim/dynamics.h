@@ -1,0 +1,34 @@
+// The weather model's dry dynamics pieces (SPEC.md §7a): the hydrostatic anelastic base
+// state of a potential-temperature profile, semi-Lagrangian advection of the staggered wind
+// (second-order midpoint back-trace, trilinear sampling of each face lattice), and the
+// buoyancy B = g (θ_v − θ̄_v) / θ̄_v − g (q_c + q_r) added on the vertical faces.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <worldgen/sim/grid.h>
+#include <worldgen/sim/microphysics.h>
+#include <worldgen/sim/thermo.h>
+
+namespace wg::sim {
+
+/// @brief The base state of a θ profile θ̄(y) (K, y above the grid's bottom) and a surface
+/// pressure (Pa): hydrostatic Exner dπ/dy = −g / (c_p θ̄) integrated from the bottom (cell
+/// centres and faces), p = p₀ π^{1/κ}, ρ₀ = p / (R_d θ̄ π). Also returns θ̄ per cell row.
+BaseState hydrostatic_base(const GridShape& s, const std::function<double(double)>& theta_bar, double surface_pressure,
+                           const Constants& k, std::vector<double>& theta_row);
+
+/// @brief The wind at world point p from the face lattices (trilinear per component; walls
+/// and open boundaries clamp, periodic axes wrap).
+Vec3d sample_velocity(const FaceVelocity& u, Lateral lateral, const Vec3d& p);
+
+/// @brief u ← u advected by itself over dt (semi-Lagrangian, midpoint back-trace), in place.
+void advect_velocity(FaceVelocity& u, Lateral lateral, double dt);
+
+/// @brief v ← v + dt·B on the interior vertical faces, B from the cells on either side:
+/// θ_v = θ (1 + 0.61 q_v), θ̄_v the base row's value, condensate loading q_c + q_r.
+void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, const std::vector<double>& theta_v_bar, double dt,
+                  const Constants& k);
+
+}  // namespace wg::sim

@@ -1,0 +1,73 @@
+// The dry dynamics pieces (SPEC.md §7a) against closed forms: the hydrostatic base state of
+// a constant θ (Exner falling linearly, π = π₀ − g y / (c_p θ)), the wind's self-advection
+// keeping a uniform wind uniform and moving a shear layer by its own wind, and buoyancy
+// from a warm cell and from condensate loading.
+#include <worldgen/sim/dynamics.h>
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+namespace wg::sim {
+namespace {
+
+TEST(Dynamics, HydrostaticBaseOfAConstantTheta) {
+  const GridShape s{4, 50, 4, 100.0, Vec3d(0.0)};
+  const Constants k;
+  std::vector<double> th;
+  const BaseState b = hydrostatic_base(s, [](double) { return 300.0; }, 100000.0, k, th);
+  for (int j = 0; j < s.ny; ++j) {
+    const double y = (j + 0.5) * s.dx, pi = 1.0 - k.g * y / (k.cp * 300.0);
+    EXPECT_NEAR(b.exner_cell[size_t(j)], pi, 1e-12);
+    EXPECT_NEAR(b.p_cell[size_t(j)], 100000.0 * std::pow(pi, 1.0 / k.kappa), 1e-6);
+    EXPECT_NEAR(b.rho_cell[size_t(j)], b.p_cell[size_t(j)] / (k.Rd * 300.0 * pi), 1e-12);
+  }
+  // sea level: ρ = p / (R_d T) = 100000 / (287 · 300) = 1.1614 kg/m³
+  EXPECT_NEAR(b.rho_face[0], 1.16144, 1e-5);
+  EXPECT_GT(b.rho_face[0], b.rho_face[size_t(s.ny)]);
+}
+
+TEST(Dynamics, UniformWindStaysAndShearIsCarried) {
+  const GridShape s{16, 8, 8, 50.0, Vec3d(0.0)};
+  FaceVelocity u(s);
+  std::fill(u.u.begin(), u.u.end(), 3.0);
+  std::fill(u.w.begin(), u.w.end(), -1.5);
+  advect_velocity(u, Lateral::Periodic, 10.0);
+  for (double x : u.u) EXPECT_NEAR(x, 3.0, 1e-12);
+  for (double x : u.w) EXPECT_NEAR(x, -1.5, 1e-12);
+  for (double x : u.v) EXPECT_NEAR(x, 0.0, 1e-12);
+  // w varying along x only, carried by a uniform u: after dt it is the profile shifted by u·dt
+  FaceVelocity a(s);
+  std::fill(a.u.begin(), a.u.end(), 5.0);
+  for (int k = 0; k <= s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) a.w[a.iw(i, j, k)] = double(i);  // w = x/dx − 0.5 at the face centre
+  advect_velocity(a, Lateral::Open, 5.0);  // moves 25 m = half a cell
+  for (int i = 2; i < s.nx - 1; ++i) EXPECT_NEAR(a.w[a.iw(i, 3, 2)], double(i) - 0.5, 1e-12) << i;
+}
+
+TEST(Dynamics, BuoyancyFromWarmthAndFromLoading) {
+  const GridShape s{1, 4, 1, 100.0, Vec3d(0.0)};
+  const SolidMask solid(s);
+  const Constants k;
+  MoistState m(s);
+  std::fill(m.theta.v.begin(), m.theta.v.end(), 300.0);
+  m.theta.v[1] = 303.0;  // 1 % warmer
+  FaceVelocity u(s);
+  add_buoyancy(u, m, solid, std::vector<double>(4, 300.0), 2.0, k);
+  // faces between cells 0–1 and 1–2 each see half the warm cell's B = g · 0.01
+  EXPECT_NEAR(u.v[u.iv(0, 1, 0)], 2.0 * 0.5 * k.g * 0.01, 1e-12);
+  EXPECT_NEAR(u.v[u.iv(0, 2, 0)], 2.0 * 0.5 * k.g * 0.01, 1e-12);
+  EXPECT_EQ(u.v[u.iv(0, 3, 0)], 0.0);
+  EXPECT_EQ(u.v[u.iv(0, 0, 0)], 0.0);  // the ground
+  // 1 g/kg of cloud water weighs: B = −g · 0.001 on its faces
+  MoistState c(s);
+  std::fill(c.theta.v.begin(), c.theta.v.end(), 300.0);
+  c.qc.v[2] = 0.001;
+  FaceVelocity w(s);
+  add_buoyancy(w, c, solid, std::vector<double>(4, 300.0), 1.0, k);
+  EXPECT_NEAR(w.v[w.iv(0, 3, 0)], -0.5 * k.g * 0.001, 1e-12);
+}
+
+}  // namespace
+}  // namespace wg::sim
