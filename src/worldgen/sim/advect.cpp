@@ -1,0 +1,407 @@
+#include <worldgen/sim/advect.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include <worldgen/core/error.h>
+#include <worldgen/core/parallel.h>
+
+namespace wg::sim {
+
+namespace {
+
+// ---- limiters: the limited slope σ of the upwind cell, whose face value is q + σ/2 ----------
+// a = q − q_behind, b = q_ahead − q along the flow. Written without comparisons of a and b
+// (which would keep the loops from vectorising): with s the sign of a, s·b < 0 (an extremum)
+// makes the minimum negative and the slope zero, as does a = 0 (a flat or missing side).
+
+template <Limiter L>
+inline double limited_slope(double a, double b) {
+  const double s = std::copysign(1.0, a), sa = std::abs(a), sb = s * b;
+  double m;
+  if constexpr (L == Limiter::Koren) {
+    m = std::min(std::min(2.0 * sa, 2.0 * sb), (sa + 2.0 * sb) * (1.0 / 3.0));
+  } else if constexpr (L == Limiter::MonotonizedCentral) {
+    m = std::min(std::min(2.0 * sa, 2.0 * sb), 0.5 * (sa + sb));
+  } else if constexpr (L == Limiter::VanLeer) {
+    return (a * std::abs(b) + sa * b) / std::max(sa + std::abs(b), std::numeric_limits<double>::min());
+  } else {
+    m = std::min(sa, sb);
+  }
+  return s * std::max(m, 0.0);
+}
+
+/// The flux F · q_face through a face between cells L (below along the axis) and R, from the
+/// four cells LL, L, R, RR along its normal: the upwind cell's reconstruction, computed for both
+/// directions and selected without branches (so the loops vectorise). Bit 0 of `ok` says LL is
+/// there (not a wall, an open side's outside or a solid), bit 1 the same of RR; a missing cell
+/// makes its slope zero. All four values must be finite (solid cells read as 0, see below).
+template <Limiter L>
+inline double upwind_flux(double F, double qLL, double qL, double qR, double qRR, uint8_t ok) {
+  const double a_pos = double(ok & 1u) * (qL - qLL), a_neg = double((ok >> 1) & 1u) * (qR - qRR);
+  const double v_pos = qL + 0.5 * limited_slope<L>(a_pos, qR - qL);
+  const double v_neg = qR + 0.5 * limited_slope<L>(a_neg, qL - qR);
+  return std::max(F, 0.0) * v_pos + std::min(F, 0.0) * v_neg;  // exact: one product is ±0
+}
+
+template <Limiter L>
+void face_line(size_t n, const double* F, const uint8_t* ok, const double* qLL, const double* qL, const double* qR,
+               const double* qRR, double* G) {
+  for (size_t t = 0; t < n; ++t) G[t] = upwind_flux<L>(F[t], qLL[t], qL[t], qR[t], qRR[t], ok[t]);
+}
+
+// ---- the setting shared by all fields and stages of one call ---------------------------------
+
+/// Where cell c of an axis of n cells lies: wrapped where periodic, −1 where it is missing.
+inline int along(int c, int n, bool periodic) {
+  if (c >= 0 && c < n) return c;
+  return periodic ? ((c % n) + n) % n : -1;
+}
+
+/// The cells LL, L, R, RR along an axis of n cells around its face f (between cells f − 1 and
+/// f), wrapped where periodic, −1 where missing.
+struct Stencil {
+  int LL, L, R, RR;
+};
+inline Stencil stencil(int f, int n, bool periodic) {
+  return {along(f - 2, n, periodic), along(f - 1, n, periodic), along(f, n, periodic), along(f + 1, n, periodic)};
+}
+
+struct Setup {
+  GridShape s;
+  const uint8_t* solid = nullptr;  // null: no solid cells
+  bool px = true, pz = true;       // periodic x, z
+  Limiter limiter = Limiter::Koren;
+  std::vector<double> fx, fy, fz;   // mass flux over dt per face, kg, FaceVelocity layout; 0 where closed
+  std::vector<uint8_t> ox, oy, oz;  // per face: bit 0 the cell behind L is there, bit 1 the one beyond R
+  std::vector<double> inv_mass;     // 1 / (ρ₀_cell dx³) per row
+
+  bool fluid(size_t c) const { return solid == nullptr || solid[c] == 0; }
+  size_t ux(int i, int j, int k) const { return (size_t(k) * size_t(s.ny) + size_t(j)) * size_t(s.nx + 1) + size_t(i); }
+  size_t vy(int i, int j, int k) const { return (size_t(k) * size_t(s.ny + 1) + size_t(j)) * size_t(s.nx) + size_t(i); }
+  size_t wz(int i, int j, int k) const { return (size_t(k) * size_t(s.ny) + size_t(j)) * size_t(s.nx) + size_t(i); }
+};
+
+void check_inputs(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
+  const GridShape& s = vel.shape;
+  WG_CHECK_MSG(s.nx > 0 && s.ny > 0 && s.nz > 0 && s.dx > 0.0, "advect: empty grid {}x{}x{}", s.nx, s.ny, s.nz);
+  WG_CHECK_MSG(vel.u.size() == size_t(s.nx + 1) * size_t(s.ny) * size_t(s.nz) &&
+                   vel.v.size() == size_t(s.nx) * size_t(s.ny + 1) * size_t(s.nz) &&
+                   vel.w.size() == size_t(s.nx) * size_t(s.ny) * size_t(s.nz + 1),
+               "advect: face velocity arrays do not match the grid");
+  WG_CHECK_MSG(d.base != nullptr && d.base->rho_cell.size() == size_t(s.ny) && d.base->rho_face.size() == size_t(s.ny + 1),
+               "advect: base state needs rho_cell [ny] and rho_face [ny + 1]");
+  WG_CHECK_MSG(d.solid == nullptr || (d.solid->shape.nx == s.nx && d.solid->shape.ny == s.ny &&
+                                      d.solid->shape.nz == s.nz && d.solid->solid.size() == s.cells()),
+               "advect: solid mask does not match the grid");
+  WG_CHECK_MSG(std::isfinite(dt) && dt >= 0.0, "advect: dt = {}", dt);
+}
+
+/// Mass fluxes F = ρ₀_face u dx² dt on every face open to flux (zero elsewhere) and which of
+/// each face's outer neighbours are there.
+Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
+  check_inputs(vel, d, dt);
+  Setup st;
+  st.s = vel.shape;
+  const GridShape& s = st.s;
+  const int nx = s.nx, ny = s.ny, nz = s.nz;
+  st.solid = d.solid ? d.solid->solid.data() : nullptr;
+  st.px = d.x == Lateral::Periodic;
+  st.pz = d.z == Lateral::Periodic;
+  st.limiter = d.limiter;
+  st.fx.assign(vel.u.size(), 0.0);
+  st.fy.assign(vel.v.size(), 0.0);
+  st.fz.assign(vel.w.size(), 0.0);
+  st.ox.assign(vel.u.size(), 0);
+  st.oy.assign(vel.v.size(), 0);
+  st.oz.assign(vel.w.size(), 0);
+  st.inv_mass.resize(size_t(ny));
+  for (int j = 0; j < ny; ++j) st.inv_mass[size_t(j)] = 1.0 / (d.base->rho_cell[size_t(j)] * s.cell_volume());
+  const double area_dt = s.dx * s.dx * dt;
+  const auto& rc = d.base->rho_cell;
+  const auto& rf = d.base->rho_face;
+  // 1 per fluid cell; a missing row reads as `none` where a face asks whether its outer cells
+  // are there, as `ones` where an open side's face asks whether its outside closes it
+  std::vector<uint8_t> there(s.cells(), 1);
+  if (st.solid)
+    for (size_t c = 0; c < s.cells(); ++c) there[c] = st.solid[c] == 0;
+  const std::vector<uint8_t> none(size_t(nx), 0), ones(size_t(nx), 1);
+  parallel_for(size_t(nz), 1, [&](size_t k0, size_t k1) {
+    std::vector<uint8_t> pad(size_t(nx) + 4, 0);  // a row of flags with two more each side
+    for (int k = int(k0); k < int(k1); ++k)
+      for (int j = 0; j < ny; ++j) {
+        const double m = rc[size_t(j)] * area_dt;
+        const size_t row = s.index(0, j, k);
+        // x faces of row (j, k): face i has cells i − 2 … i + 1 at pad[i … i + 3]
+        std::copy_n(&there[row], nx, pad.begin() + 2);
+        for (int e : {-2, -1, nx, nx + 1}) pad[size_t(e + 2)] = st.px ? there[row + size_t(along(e, nx, true))] : 0;
+        double* F = &st.fx[st.ux(0, j, k)];
+        uint8_t* ok = &st.ox[st.ux(0, j, k)];
+        const double* u = &vel.u[vel.iu(0, j, k)];
+        for (int i = 0; i <= nx; ++i) {
+          F[i] = pad[size_t(i) + 1] && pad[size_t(i) + 2] ? m * u[i] : 0.0;
+          ok[i] = uint8_t(pad[size_t(i)] | pad[size_t(i) + 3] << 1);
+        }
+        if (st.px) {  // the face nx is the face 0
+          F[nx] = F[0];
+          ok[nx] = ok[0];
+        } else {  // an open side's face is closed only by its one cell
+          F[0] = pad[2] ? m * u[0] : 0.0;
+          F[nx] = pad[size_t(nx) + 1] ? m * u[nx] : 0.0;
+        }
+        // y faces of row j; the walls j = 0 and j = ny stay closed
+        if (j > 0) {
+          const uint8_t* tL = &there[s.index(0, j - 1, k)];
+          const uint8_t* tR = &there[row];
+          const uint8_t* tLL = j >= 2 ? tL - nx : none.data();
+          const uint8_t* tRR = j + 1 < ny ? tR + nx : none.data();
+          const double* v = &vel.v[vel.iv(0, j, k)];
+          const double mf = rf[size_t(j)] * area_dt;
+          for (int i = 0; i < nx; ++i) {
+            st.fy[st.vy(i, j, k)] = tL[i] && tR[i] ? mf * v[i] : 0.0;
+            st.oy[st.vy(i, j, k)] = uint8_t(tLL[i] | tRR[i] << 1);
+          }
+        }
+        // z faces of layer k (and of layer nz, by the last slab); Periodic: layer nz is layer 0
+        for (int kk = k; kk <= (k + 1 == nz ? nz : k); ++kk) {
+          const Stencil t = stencil(kk, nz, st.pz);
+          auto flags = [&](int c, const std::vector<uint8_t>& missing) {
+            return c >= 0 ? &there[s.index(0, j, c)] : missing.data();
+          };
+          const uint8_t *tLL = flags(t.LL, none), *tL = flags(t.L, ones), *tR = flags(t.R, ones), *tRR = flags(t.RR, none);
+          const double* w = &vel.w[vel.iw(0, j, kk < nz || !st.pz ? kk : 0)];
+          for (int i = 0; i < nx; ++i) {
+            st.fz[st.wz(i, j, kk)] = tL[i] && tR[i] ? m * w[i] : 0.0;
+            st.oz[st.wz(i, j, kk)] = uint8_t(tLL[i] | tRR[i] << 1);
+          }
+        }
+      }
+  });
+  return st;
+}
+
+// ---- one forward-Euler evaluation: the face fluxes G = F · q_face of a state ------------------
+
+struct Inflows {
+  std::array<std::vector<double>, 4> side;  // per Side, per row j
+};
+
+Inflows tabulate(const InflowValue& f, const Setup& st) {
+  Inflows in;
+  for (int sd = 0; sd < 4; ++sd) {
+    const bool open = sd < 2 ? !st.px : !st.pz;
+    in.side[size_t(sd)].assign(size_t(st.s.ny), 0.0);
+    if (open && f)
+      for (int j = 0; j < st.s.ny; ++j) in.side[size_t(sd)][size_t(j)] = f(Side(sd), j);
+  }
+  return in;
+}
+
+struct FaceFluxes {
+  std::vector<double> gx, gy, gz;  // kg of q over dt per face, positive along +x / +y / +z
+};
+
+/// An open side's face: the inflow value coming in, the adjacent cell's value going out.
+inline double open_side_flux(double F, bool low_side, double q_in, double q_cell) {
+  return F * ((F > 0.0) == low_side ? q_in : q_cell);
+}
+
+/// G for every face from the cell values q (finite everywhere: solid cells hold 0).
+template <Limiter L>
+void face_fluxes(const Setup& st, const double* q, const Inflows& in, FaceFluxes& g) {
+  const GridShape& s = st.s;
+  const int nx = s.nx, ny = s.ny, nz = s.nz;
+  const size_t layer = size_t(nx) * size_t(ny);
+  parallel_for(size_t(nz), 1, [&](size_t k0, size_t k1) {
+    std::vector<double> pad(size_t(nx) + 4, 0.0);  // a row of cells with two more each side
+    for (int k = int(k0); k < int(k1); ++k) {
+      for (int j = 0; j < ny; ++j) {
+        const size_t row = s.index(0, j, k);
+        // x faces of row (j, k): face i reads cells i − 2 … i + 1, pad[i … i + 3]
+        std::copy_n(q + row, nx, pad.begin() + 2);
+        if (st.px)
+          for (int e : {-2, -1, nx, nx + 1}) pad[size_t(e + 2)] = q[row + size_t(along(e, nx, true))];
+        double* G = &g.gx[st.ux(0, j, k)];
+        const double* F = &st.fx[st.ux(0, j, k)];
+        face_line<L>(size_t(nx) + 1, F, &st.ox[st.ux(0, j, k)], pad.data(), pad.data() + 1, pad.data() + 2, pad.data() + 3, G);
+        if (!st.px) {
+          G[0] = open_side_flux(F[0], true, in.side[0][size_t(j)], q[row]);
+          G[nx] = open_side_flux(F[nx], false, in.side[1][size_t(j)], q[row + size_t(nx - 1)]);
+        }
+        // y faces of row j: rows j − 2 … j + 1, a missing one replaced by a row that is there
+        double* Gy = &g.gy[st.vy(0, j, k)];
+        if (j == 0) {
+          std::fill_n(Gy, nx, 0.0);
+          std::fill_n(&g.gy[st.vy(0, ny, k)], nx, 0.0);
+        } else {
+          const double* rL = q + s.index(0, j - 1, k);
+          const double* rR = q + row;
+          face_line<L>(size_t(nx), &st.fy[st.vy(0, j, k)], &st.oy[st.vy(0, j, k)], j >= 2 ? rL - nx : rL, rL, rR,
+                       j + 1 < ny ? rR + nx : rR, Gy);
+        }
+        // z faces of layer k (and of layer nz, by the last slab)
+        for (int kk = k; kk <= (k + 1 == nz ? nz : k); ++kk) {
+          double* Gz = &g.gz[st.wz(0, j, kk)];
+          const double* Fz = &st.fz[st.wz(0, j, kk)];
+          const Stencil t = stencil(kk, nz, st.pz);
+          auto layer_row = [&](int c, int fallback) { return q + size_t(c >= 0 ? c : fallback) * layer + size_t(j) * size_t(nx); };
+          const double* zL = layer_row(t.L, t.R);
+          const double* zR = layer_row(t.R, t.L);
+          face_line<L>(size_t(nx), Fz, &st.oz[st.wz(0, j, kk)], layer_row(t.LL, t.L >= 0 ? t.L : t.R), zL, zR,
+                       layer_row(t.RR, t.R >= 0 ? t.R : t.L), Gz);
+          if (!st.pz && (kk == 0 || kk == nz)) {
+            const double qin = in.side[kk == 0 ? 2 : 3][size_t(j)];
+            const double* cell = kk == 0 ? zR : zL;
+            for (int i = 0; i < nx; ++i) Gz[i] = open_side_flux(Fz[i], kk == 0, qin, cell[i]);
+          }
+        }
+      }
+    }
+  });
+}
+
+void face_fluxes(const Setup& st, const double* q, const Inflows& in, FaceFluxes& g) {
+  switch (st.limiter) {
+    case Limiter::Koren: return face_fluxes<Limiter::Koren>(st, q, in, g);
+    case Limiter::MonotonizedCentral: return face_fluxes<Limiter::MonotonizedCentral>(st, q, in, g);
+    case Limiter::VanLeer: return face_fluxes<Limiter::VanLeer>(st, q, in, g);
+    case Limiter::Minmod: return face_fluxes<Limiter::Minmod>(st, q, in, g);
+  }
+}
+
+/// The mass entering through open sides in one stage, summed in a fixed order.
+double boundary_mass(const Setup& st, const FaceFluxes& g) {
+  const GridShape& s = st.s;
+  double sum = 0.0;
+  if (!st.px)
+    for (int k = 0; k < s.nz; ++k)
+      for (int j = 0; j < s.ny; ++j) sum += g.gx[st.ux(0, j, k)] - g.gx[st.ux(s.nx, j, k)];
+  if (!st.pz)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) sum += g.gz[st.wz(i, j, 0)] - g.gz[st.wz(i, j, s.nz)];
+  return sum;
+}
+
+/// out = qs + divergence of G (average = false), or ½ q0 + ½ (qs + divergence of G); fluid cells only.
+void update_cells(const Setup& st, const FaceFluxes& g, const double* q0, const double* qs, double* out, bool average) {
+  const GridShape& s = st.s;
+  parallel_for(size_t(s.nz), 1, [&](size_t k0, size_t k1) {
+    for (int k = int(k0); k < int(k1); ++k)
+      for (int j = 0; j < s.ny; ++j) {
+        const double inv_m = st.inv_mass[size_t(j)];
+        const double* gx = &g.gx[st.ux(0, j, k)];
+        const double* gyb = &g.gy[st.vy(0, j, k)];
+        const double* gyt = &g.gy[st.vy(0, j + 1, k)];
+        const double* gzb = &g.gz[st.wz(0, j, k)];
+        const double* gzt = &g.gz[st.wz(0, j, k + 1)];
+        const size_t row = s.index(0, j, k);
+        for (int i = 0; i < s.nx; ++i) {
+          const size_t c = row + size_t(i);
+          if (!st.fluid(c)) continue;
+          const double net = (gx[i] - gx[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
+          const double stage = qs[c] + net * inv_m;
+          out[c] = average ? 0.5 * q0[c] + 0.5 * stage : stage;
+        }
+      }
+  });
+}
+
+/// The buffers of one call, reused field after field.
+struct Work {
+  FaceFluxes g;
+  std::vector<double> q1;     // the first stage; its solid cells stay 0
+  std::vector<double> clean;  // the field with its solid cells read as 0 (only with solids)
+};
+
+/// One SSP-RK2 step of one field; returns the boundary mass.
+double step(const Setup& st, ScalarField& field, const InflowValue& inflow, Work& w) {
+  WG_CHECK_MSG(field.shape.nx == st.s.nx && field.shape.ny == st.s.ny && field.shape.nz == st.s.nz &&
+                   field.v.size() == st.s.cells(),
+               "advect: field {}x{}x{} does not match the grid {}x{}x{}", field.shape.nx, field.shape.ny,
+               field.shape.nz, st.s.nx, st.s.ny, st.s.nz);
+  const Inflows in = tabulate(inflow, st);
+  double* q = field.v.data();
+  const double* src = q;
+  if (st.solid) {  // whatever the caller keeps in solid cells never enters a sum
+    for (size_t c = 0; c < st.s.cells(); ++c) w.clean[c] = st.solid[c] ? 0.0 : q[c];
+    src = w.clean.data();
+  }
+  face_fluxes(st, src, in, w.g);  // stage 1: q1 = q + L(q)
+  const double b0 = boundary_mass(st, w.g);
+  update_cells(st, w.g, src, src, w.q1.data(), false);
+  face_fluxes(st, w.q1.data(), in, w.g);  // stage 2: q = ½ q + ½ (q1 + L(q1)), in place (each cell reads only its own q)
+  const double b1 = boundary_mass(st, w.g);
+  update_cells(st, w.g, src, w.q1.data(), q, true);
+  return 0.5 * b0 + 0.5 * b1;
+}
+
+}  // namespace
+
+double max_courant(const FaceVelocity& vel, const AdvectDomain& domain, double dt) {
+  const Setup st = make_setup(vel, domain, dt);
+  const GridShape& s = st.s;
+  std::vector<double> slab(size_t(s.nz), 0.0);
+  parallel_for(size_t(s.nz), 1, [&](size_t k0, size_t k1) {
+    for (int k = int(k0); k < int(k1); ++k) {
+      double m = 0.0;
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) {
+          if (!st.fluid(s.index(i, j, k))) continue;
+          const double out = std::max(-st.fx[st.ux(i, j, k)], 0.0) + std::max(st.fx[st.ux(i + 1, j, k)], 0.0) +
+                             std::max(-st.fy[st.vy(i, j, k)], 0.0) + std::max(st.fy[st.vy(i, j + 1, k)], 0.0) +
+                             std::max(-st.fz[st.wz(i, j, k)], 0.0) + std::max(st.fz[st.wz(i, j, k + 1)], 0.0);
+          m = std::max(m, out * st.inv_mass[size_t(j)]);
+        }
+      slab[size_t(k)] = m;
+    }
+  });
+  return *std::max_element(slab.begin(), slab.end());
+}
+
+int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double dt) {
+  const double c = max_courant(vel, domain, dt);
+  return std::max(1, int(std::ceil(c / kAdvectCourantLimit)));
+}
+
+std::vector<double> advect(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain,
+                           double dt) {
+  std::vector<double> mass(fields.size(), 0.0);
+  if (fields.empty() || dt == 0.0) {
+    check_inputs(vel, domain, dt);
+    return mass;
+  }
+  const Setup st = make_setup(vel, domain, dt);
+  Work w{{std::vector<double>(st.fx.size()), std::vector<double>(st.fy.size()), std::vector<double>(st.fz.size())},
+         std::vector<double>(st.s.cells(), 0.0), std::vector<double>(st.solid ? st.s.cells() : 0)};
+  for (size_t f = 0; f < fields.size(); ++f) {
+    WG_CHECK_MSG(fields[f].q != nullptr, "advect: field {} is null", f);
+    mass[f] = step(st, *fields[f].q, fields[f].inflow, w);
+  }
+  return mass;
+}
+
+double advect(ScalarField& q, const FaceVelocity& vel, const AdvectDomain& domain, double dt, const InflowValue& inflow) {
+  const AdvectField one{&q, inflow};
+  return advect(std::span<const AdvectField>(&one, 1), vel, domain, dt)[0];
+}
+
+double total_mass(const ScalarField& q, const AdvectDomain& domain) {
+  const GridShape& s = q.shape;
+  WG_CHECK_MSG(domain.base != nullptr && domain.base->rho_cell.size() == size_t(s.ny), "total_mass: base state needs rho_cell [ny]");
+  WG_CHECK_MSG(domain.solid == nullptr || domain.solid->solid.size() == s.cells(), "total_mass: solid mask does not match the field");
+  const uint8_t* solid = domain.solid ? domain.solid->solid.data() : nullptr;
+  double sum = 0.0;
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j) {
+      const double m = domain.base->rho_cell[size_t(j)] * s.cell_volume();
+      for (int i = 0; i < s.nx; ++i) {
+        const size_t c = s.index(i, j, k);
+        if (solid == nullptr || solid[c] == 0) sum += m * q.v[c];
+      }
+    }
+  return sum;
+}
+
+}  // namespace wg::sim

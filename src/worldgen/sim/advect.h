@@ -1,0 +1,94 @@
+// Flux-form (finite-volume) transport of the weather model's cell-centred scalars — q_v, q_c,
+// q_r and the air masses' tracers (SPEC.md §7a: "only flux-form (finite-volume) transport and
+// paired ± microphysics transfers give that"). The conserved quantity is ρ₀(y)·q per cell; a
+// face carries the mass flux F = ρ₀_face · u_face · dx² · dt times a face value of q, which is
+// subtracted from one cell and added to the other, so Σ ρ₀ q V changes only by what crosses the
+// open lateral sides (returned to the caller, for the water budget), whatever the velocity.
+//
+// Scheme: unsplit MUSCL — each face takes a limited upwind-biased reconstruction of its upwind
+// cell along the face normal (Koren's limiter on the third-order κ = 1/3 value by default) —
+// stepped by SSP-RK2 (Heun; Shu & Osher 1988), every stage from the previous stage's whole
+// state, no dimensional splitting. Second order in time, second to third in space where
+// smooth (first at extrema, where the limiter clips), positive-definite and, in a flow with
+// discrete ∇·(ρ₀u) = 0, bounded by the field's old extremes (a uniform field stays uniform to
+// round-off) while every cell's Courant number (below) is within kAdvectCourantLimit.
+#pragma once
+
+#include <functional>
+#include <span>
+#include <vector>
+
+#include <worldgen/sim/grid.h>
+
+namespace wg::sim {
+
+/// @brief Limiter of the upwind cell's reconstruction at a face: with a = q − q_behind and
+/// b = q_ahead − q along the flow, the face value is q + σ/2. All are TVD: σ = 0 at an
+/// extremum and |σ/2| ≤ min(|a|, |b|), so the face value lies between q and q_ahead and never
+/// exceeds 2q − q_behind, which is what the positivity bound below needs.
+enum class Limiter {
+  Koren,               ///< Koren 1993: minmod(2a, (a + 2b)/3, 2b), third-order upwind-biased where smooth
+  MonotonizedCentral,  ///< van Leer 1977's MC: minmod(2a, (a + b)/2, 2b), second order
+  VanLeer,             ///< van Leer 1974: 2ab / (a + b), second order, smooth
+  Minmod,              ///< minmod(a, b), the most diffusive
+};
+
+/// @brief An open lateral side of the box.
+enum class Side { XMin, XMax, ZMin, ZMax };
+
+/// @brief The value of q carried in through the inflow faces of an open side, by face row j
+/// (height) in [0, ny): the same along the whole side. An empty function means 0. Called
+/// once per open side and row per `advect` call (not per face); outflow faces never use it.
+using InflowValue = std::function<double(Side side, int j)>;
+
+/// @brief What the transport needs of the grid besides the velocity.
+struct AdvectDomain {
+  const BaseState* base = nullptr;   ///< ρ₀ per row (required): rho_cell [ny], rho_face [ny + 1], kg/m³, > 0
+  const SolidMask* solid = nullptr;  ///< solid cells, never read or written and closed to flux; null = none
+  Lateral x = Lateral::Periodic;     ///< the x sides (i = 0 and i = nx)
+  Lateral z = Lateral::Periodic;     ///< the z sides (k = 0 and k = nz)
+  Limiter limiter = Limiter::Koren;
+};
+
+/// @brief One transported field and its inflow values on open sides.
+struct AdvectField {
+  ScalarField* q = nullptr;  ///< advected in place (kg/kg, or any per-dry-air-mass quantity)
+  InflowValue inflow;        ///< used only where a side is Open
+};
+
+/// @brief The largest time step's Courant number (below) for which `advect` keeps a
+/// non-negative field non-negative (and, with ∇·(ρ₀u) = 0, within its old bounds). The proof:
+/// each forward-Euler stage gives q_new ≥ q·(1 − 2·C) with every limiter, since an outflow face
+/// value is at most twice the upwind cell's q; SSP-RK2 is a convex combination of such stages.
+inline constexpr double kAdvectCourantLimit = 0.5;
+
+/// @brief The largest over fluid cells of C = Σ_outflow faces |F| / (ρ₀_cell dx³), with
+/// F = ρ₀_face u dx² dt on the faces open to flux (faces touching a solid cell, the walls at
+/// y = 0 and y = ny·dx, and the x face i = nx / the z face k = nz when Periodic are ignored, as
+/// in `advect`). Keep it ≤ kAdvectCourantLimit. O(cells), parallel.
+double max_courant(const FaceVelocity& vel, const AdvectDomain& domain, double dt);
+
+/// @brief The number of equal sub-steps of dt that keep max_courant ≤ kAdvectCourantLimit (≥ 1).
+int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double dt);
+
+/// @brief Advances q by dt in the face velocities `vel` (m/s; the staggered layout of
+/// FaceVelocity), in place. Faces touching a solid cell and the top and bottom walls carry
+/// nothing whatever `vel` holds there; with Periodic x the face i = nx is the face i = 0 (its
+/// own stored value is ignored), likewise z. An Open side's inflow faces (velocity into the box)
+/// carry `inflow(side, j)`, its outflow faces the adjacent cell's q.
+/// @return the mass of q that entered the box through open sides during dt, kg (negative when
+/// more left): Σ ρ₀ q dx³ after = before + return value, to round-off. 0 when all is periodic.
+/// Cost: about 2 × 60 flops per cell (two stages of three faces each), O(cells) memory for the
+/// fluxes and one stage copy; parallel over k-slabs with the same bytes whatever the thread count.
+double advect(ScalarField& q, const FaceVelocity& vel, const AdvectDomain& domain, double dt,
+              const InflowValue& inflow = {});
+
+/// @brief `advect` of several fields in one velocity (they share the mass fluxes); field f's
+/// boundary mass is element f of the result. Each field ends exactly as if advected alone.
+std::vector<double> advect(std::span<const AdvectField> fields, const FaceVelocity& vel,
+                           const AdvectDomain& domain, double dt);
+
+/// @brief Σ ρ₀_cell(j) · q · dx³ over the fluid cells, summed in index order (k, j, i), kg.
+double total_mass(const ScalarField& q, const AdvectDomain& domain);
+
+}  // namespace wg::sim

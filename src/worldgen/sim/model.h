@@ -1,0 +1,84 @@
+// The weather model (SPEC.md §7a): anelastic dynamics and warm-rain microphysics on one
+// staggered grid, stepped deterministically. One step:
+//   1. the wind advected by itself (semi-Lagrangian), 2. buoyancy on the vertical faces,
+//   3. the pressure projection (∇·(ρ₀u) = 0, walls and solids closed), 4. θ, q_v, q_c, q_r and
+//   the masses' tracers moved in flux form by that wind (sub-stepped to the Courant limit),
+//   5. the moist physics (rain production, evaporation, adjustment, sedimentation).
+// Water is kept in a budget: what is aloft, what was collected on the ground and what crossed
+// open sides sum to the initial water to round-off.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include <worldgen/sim/advect.h>
+#include <worldgen/sim/grid.h>
+#include <worldgen/sim/microphysics.h>
+#include <worldgen/sim/projection.h>
+#include <worldgen/sim/thermo.h>
+
+namespace wg::sim {
+
+struct ModelSetup {
+  GridShape shape;
+  Lateral lateral = Lateral::Periodic;
+  SolidMask solid;                                       ///< empty = no solids
+  std::function<double(double)> theta_bar = [](double) { return 300.0; };  ///< base θ (K) at height y above the bottom
+  double surface_pressure = 100000.0;                    ///< Pa
+  Constants constants;
+  int tracers = 0;                                       ///< air-mass tracers
+};
+
+struct StepStats {
+  int projection_iterations = 0;
+  double max_divergence = 0;
+  int advect_substeps = 0, sediment_substeps = 0;
+  double max_wind = 0, courant = 0;
+  MicrophysicsStats micro;
+};
+
+class Model {
+ public:
+  explicit Model(const ModelSetup& setup);
+  ~Model();
+
+  /// @brief After setting the initial state: fixes θ̄_v per row (the initial horizontal mean
+  /// over fluid cells, the reference of buoyancy), the open sides' inflow profiles (the
+  /// initial state's side columns) and the water budget's start.
+  void start();
+  StepStats step(double dt);
+
+  const GridShape& shape() const { return m_shape; }
+  const BaseState& base() const { return m_base; }
+  const SolidMask& solid() const { return m_solid; }
+  Lateral lateral() const { return m_lateral; }
+
+  FaceVelocity wind;
+  MoistState moist;
+  std::vector<ScalarField> tracers;
+  std::vector<double> precipitation;  ///< kg collected per ground column (i + k·nx)
+
+  /// @brief Σ ρ₀ (q_v + q_c + q_r) V aloft, kg.
+  double water_aloft() const;
+  /// @brief Net kg of water that entered through open sides so far.
+  double water_in() const { return m_water_in; }
+  double water_start() const { return m_water_start; }
+  /// @brief |aloft + collected − in − start| / start.
+  double water_drift() const;
+
+ private:
+  GridShape m_shape;
+  Lateral m_lateral;
+  SolidMask m_solid;
+  BaseState m_base;
+  Constants m_k;
+  std::vector<double> m_theta_row, m_theta_v_bar;
+  std::unique_ptr<PressureProjection> m_projection;
+  AdvectDomain m_domain;
+  // inflow profiles per field (θ, q_v, q_c, q_r, tracers…), per side and row
+  std::vector<std::vector<double>> m_inflow;  // [field][side·ny + j]
+  double m_water_in = 0, m_water_start = 0;
+};
+
+}  // namespace wg::sim
