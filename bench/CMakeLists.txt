@@ -12,3 +12,6 @@ endif()
 
 add_executable(wg_bench_bake bake_bench.cpp)
 target_link_libraries(wg_bench_bake PRIVATE wg_io wg_volume wg_model wg_core benchmark::benchmark wg_optimize)
+
+add_executable(wg_bench_sim sim_bench.cpp)
+target_link_libraries(wg_bench_sim PRIVATE wg_sim wg_core benchmark::benchmark wg_optimize)

@@ -1,6 +1,7 @@
 #include <worldgen/sim/model.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <worldgen/sim/dynamics.h>
@@ -72,10 +73,17 @@ void Model::start() {
 }
 
 StepStats Model::step(double dt) {
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
   StepStats st;
+  auto t0 = Clock::now();
   advect_velocity(wind, m_lateral, dt);
   add_buoyancy(wind, moist, m_solid, m_theta_v_bar, dt, m_k);
+  st.seconds_wind = since(t0);
+  t0 = Clock::now();
   const ProjectionStats ps = m_projection->project(wind);
+  st.seconds_projection = since(t0);
+  t0 = Clock::now();
   st.projection_iterations = ps.iterations;
   st.max_divergence = ps.max_divergence;
   for (auto* f : {&wind.u, &wind.v, &wind.w})
@@ -96,7 +104,10 @@ StepStats Model::step(double dt) {
     const std::vector<double> in = advect(af, wind, m_domain, dt / n);
     m_water_in += in[1] + in[2] + in[3];
   }
+  st.seconds_transport = since(t0);
+  t0 = Clock::now();
   st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k);
+  st.seconds_physics = since(t0);
   st.sediment_substeps = st.micro.sediment_substeps;
   return st;
 }

@@ -36,6 +36,7 @@ struct StepStats {
   int advect_substeps = 0, sediment_substeps = 0;
   double max_wind = 0, courant = 0;
   MicrophysicsStats micro;
+  double seconds_wind = 0, seconds_projection = 0, seconds_transport = 0, seconds_physics = 0;  ///< wall time per phase
 };
 
 class Model {

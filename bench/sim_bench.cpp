@@ -1,0 +1,56 @@
+// The weather model's cost (Google Benchmark; figures for the issue notes): one Model::step of
+// a moist atmosphere — wind advection, buoyancy, projection, transport of θ, q_v, q_c, q_r and
+// two tracers, moist physics — on grids from 32 × 16 × 32 to 96 × 24 × 96 (the valley at
+// 250 m cells is about 0.7 M cells); items_per_second = cell updates per second, and the
+// counter `s_per_sim_minute` = wall seconds per simulated minute at a 5 s step.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include <worldgen/sim/model.h>
+
+namespace {
+
+using namespace wg::sim;
+
+void BM_ModelStep(benchmark::State& state) {
+  const int n = int(state.range(0)), ny = int(state.range(1));
+  ModelSetup set;
+  set.shape = {n, ny, n, 250.0, wg::Vec3d(0.0)};
+  set.theta_bar = [](double y) { return 300.0 + 0.003 * y; };
+  set.tracers = 2;
+  Model m(set);
+  const GridShape& s = m.shape();
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        const double T = m.moist.theta.at(i, j, k) * m.base().exner_cell[size_t(j)];
+        const double qvs = saturation_mixing_ratio(T, m.base().p_cell[size_t(j)]);
+        const bool warm = i < s.nx / 2;
+        m.moist.qv.at(i, j, k) = (warm ? 0.95 : 0.4) * qvs;
+        if (warm) m.moist.theta.at(i, j, k) += 2.0;
+        m.tracers[warm ? 0 : 1].at(i, j, k) = 1.0;
+        m.wind.u[m.wind.iu(i, j, k)] = 5.0;
+      }
+  m.start();
+  const double dt = 5.0;
+  for (int i = 0; i < 3; ++i) m.step(dt);  // past the first projection's cold start
+  for (auto _ : state) benchmark::DoNotOptimize(m.step(dt));
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(s.cells()));
+  // seconds per simulated minute: the elapsed time over (iterations · dt / 60)
+  state.counters["s_per_sim_minute"] =
+      benchmark::Counter(double(state.iterations()) * dt / 60.0, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  // where a step's time goes (the last step's split)
+  const StepStats st = m.step(dt);
+  state.counters["wind_s"] = st.seconds_wind;
+  state.counters["projection_s"] = st.seconds_projection;
+  state.counters["transport_s"] = st.seconds_transport;
+  state.counters["physics_s"] = st.seconds_physics;
+  state.counters["cg_iterations"] = st.projection_iterations;
+  state.counters["cells"] = double(s.cells());
+}
+BENCHMARK(BM_ModelStep)->Args({32, 16})->Args({64, 16})->Args({96, 24})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
