@@ -5,8 +5,10 @@
 // counter `s_per_sim_minute` = wall seconds per simulated minute at a 5 s step.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include <worldgen/sim/advect.h>
 #include <worldgen/sim/model.h>
 
 namespace {
@@ -50,6 +52,24 @@ void BM_ModelStep(benchmark::State& state) {
   state.counters["cells"] = double(s.cells());
 }
 BENCHMARK(BM_ModelStep)->Args({32, 16})->Args({64, 16})->Args({96, 24})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// flux-form transport alone: one field on 64³ cells in a uniform diagonal wind at Courant 0.45
+void BM_AdvectOneField(benchmark::State& state) {
+  const GridShape s{64, 64, 64, 50.0, wg::Vec3d(0.0)};
+  BaseState b;
+  b.rho_cell.assign(64, 1.0);
+  b.rho_face.assign(65, 1.0);
+  FaceVelocity v(s);
+  std::fill(v.u.begin(), v.u.end(), 2.0);
+  std::fill(v.w.begin(), v.w.end(), 1.0);
+  AdvectDomain d{&b};
+  ScalarField q(s);
+  for (size_t c = 0; c < q.v.size(); ++c) q.v[c] = 0.01 * double(c % 97) / 97.0;
+  const double dt = 0.45 / max_courant(v, d, 1.0);
+  for (auto _ : state) benchmark::DoNotOptimize(advect(q, v, d, dt));
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(s.cells()));
+}
+BENCHMARK(BM_AdvectOneField)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

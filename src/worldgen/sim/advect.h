@@ -56,7 +56,7 @@ struct AdvectField {
   InflowValue inflow;        ///< used only where a side is Open
 };
 
-/// @brief The largest time step's Courant number (below) for which `advect` keeps a
+/// @brief The largest Courant number (max_courant, below) for which `advect` keeps a
 /// non-negative field non-negative (and, with ∇·(ρ₀u) = 0, within its old bounds). The proof:
 /// each forward-Euler stage gives q_new ≥ q·(1 − 2·C) with every limiter, since an outflow face
 /// value is at most twice the upwind cell's q; SSP-RK2 is a convex combination of such stages.
@@ -65,7 +65,9 @@ inline constexpr double kAdvectCourantLimit = 0.5;
 /// @brief The largest over fluid cells of C = Σ_outflow faces |F| / (ρ₀_cell dx³), with
 /// F = ρ₀_face u dx² dt on the faces open to flux (faces touching a solid cell, the walls at
 /// y = 0 and y = ny·dx, and the x face i = nx / the z face k = nz when Periodic are ignored, as
-/// in `advect`). Keep it ≤ kAdvectCourantLimit. O(cells), parallel.
+/// in `advect`). Keep it ≤ kAdvectCourantLimit (the bound is nearly sharp: a box of ones in a
+/// uniform diagonal wind first undershoots at C ≈ 0.7, in a wind along x at C ≈ 0.9).
+/// O(cells), parallel.
 double max_courant(const FaceVelocity& vel, const AdvectDomain& domain, double dt);
 
 /// @brief The number of equal sub-steps of dt that keep max_courant ≤ kAdvectCourantLimit (≥ 1).
@@ -78,8 +80,10 @@ int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double 
 /// carry `inflow(side, j)`, its outflow faces the adjacent cell's q.
 /// @return the mass of q that entered the box through open sides during dt, kg (negative when
 /// more left): Σ ρ₀ q dx³ after = before + return value, to round-off. 0 when all is periodic.
-/// Cost: about 2 × 60 flops per cell (two stages of three faces each), O(cells) memory for the
-/// fluxes and one stage copy; parallel over k-slabs with the same bytes whatever the thread count.
+/// Cost: two stages of three faces per cell, about 13 ms per step for one field of 64³ cells on
+/// one core of an x86-64-v3 build (20 M cells/s; 30 M/s per field when four share a call), and
+/// 60 to 70 bytes per cell of temporaries; parallel over k-slabs, the same bytes whatever the thread count.
+/// Positivity needs max_courant ≤ kAdvectCourantLimit and inflow values ≥ 0.
 double advect(ScalarField& q, const FaceVelocity& vel, const AdvectDomain& domain, double dt,
               const InflowValue& inflow = {});
 

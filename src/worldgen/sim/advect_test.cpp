@@ -8,9 +8,7 @@
 #include <worldgen/sim/advect.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -452,37 +450,6 @@ TEST(Advect, SameBytesWhateverTheThreadCount) {
   };
   const std::vector<double> one = run(1), many = run(8);
   EXPECT_EQ(std::memcmp(one.data(), many.data(), one.size() * sizeof(double)), 0);
-}
-
-// Cost, run by hand: --gtest_also_run_disabled_tests --gtest_filter=Advect.DISABLED_*
-TEST(Advect, DISABLED_ThroughputOneField64Cubed) {
-  const GridShape s = shape_of(64, 64, 64, 50.0);
-  const BaseState b = anelastic_base(s);
-  FaceVelocity v = solenoidal_velocity(s, b, 16);
-  AdvectDomain d{&b};
-  scale(v, 0.45 / max_courant(v, d, 1.0));
-  ScalarField q = random_field(s, 7, 0.0, 0.02);
-  for (int threads : {1, 0}) {
-    ThreadLimit limit(threads);
-    advect(q, v, d, 1.0);  // warm up
-    const int steps = 20;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int n = 0; n < steps; ++n) advect(q, v, d, 1.0);
-    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("[ cost         ] 64^3, %s: %.1f ms per step, %.1f M cell steps/s\n", threads == 1 ? "1 thread" : "all threads",
-                1e3 * sec / steps, double(s.cells()) * steps / sec * 1e-6);
-  }
-  // four fields sharing one call's mass fluxes
-  ThreadLimit limit(1);
-  std::vector<ScalarField> four(4, q);
-  std::vector<AdvectField> fields;
-  for (ScalarField& f : four) fields.push_back({&f, {}});
-  const int steps = 10;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int n = 0; n < steps; ++n) advect(fields, v, d, 1.0);
-  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("[ cost         ] 64^3, 1 thread, 4 fields per call: %.1f ms per field step, %.1f M cell steps/s\n",
-              1e3 * sec / steps / 4, double(s.cells()) * steps * 4 / sec * 1e-6);
 }
 
 }  // namespace

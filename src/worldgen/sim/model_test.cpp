@@ -106,3 +106,4 @@ TEST(Model, MassesThatNeverMeetMakeNoCloud) {
 
 }  // namespace
 }  // namespace wg::sim
+
