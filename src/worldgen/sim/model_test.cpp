@@ -6,8 +6,11 @@
 #include <worldgen/sim/model.h>
 
 #include <cmath>
+#include <cstring>
 
 #include <gtest/gtest.h>
+
+#include <worldgen/core/parallel.h>
 
 namespace wg::sim {
 namespace {
@@ -107,3 +110,38 @@ TEST(Model, MassesThatNeverMeetMakeNoCloud) {
 }  // namespace
 }  // namespace wg::sim
 
+
+namespace wg::sim {
+namespace {
+
+TEST(Model, SameStateWithOneAndTwoThreads) {
+  const auto run = [](int threads) {
+    ThreadLimit limit(threads);
+    ModelSetup set;
+    set.shape = {24, 20, 8, 100.0, Vec3d(0.0)};
+    set.tracers = 1;
+    Model m(set);
+    const GridShape& s = m.shape();
+    for (int k = 0; k < s.nz; ++k)
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) {
+          const double T = m.moist.theta.at(i, j, k) * m.base().exner_cell[size_t(j)];
+          const bool core = std::hypot(i - 12.0, j - 5.0) < 4.0 && k > 1 && k < 6;
+          m.moist.qv.at(i, j, k) = (core ? 1.01 : 0.85) * saturation_mixing_ratio(T, m.base().p_cell[size_t(j)]);
+          if (core) m.moist.theta.at(i, j, k) += 1.5, m.tracers[0].at(i, j, k) = 1.0;
+        }
+    m.start();
+    for (int step = 0; step < 20; ++step) m.step(3.0);
+    std::vector<double> all;
+    for (const auto* f : {&m.moist.theta.v, &m.moist.qv.v, &m.moist.qc.v, &m.moist.qr.v, &m.tracers[0].v, &m.wind.u, &m.wind.v, &m.wind.w,
+                          &m.precipitation})
+      all.insert(all.end(), f->begin(), f->end());
+    return all;
+  };
+  const std::vector<double> one = run(1), two = run(2);
+  ASSERT_EQ(one.size(), two.size());
+  EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
+}
+
+}  // namespace
+}  // namespace wg::sim
