@@ -17,7 +17,7 @@ struct PressureProjection::Impl {
   int64_t n = 0;
   bool singular = false;     // no open boundary: ψ is defined up to a constant
   Eigen::SparseMatrix<double> A;
-  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg;
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper, Eigen::DiagonalPreconditioner<double>> cg;
   Eigen::VectorXd psi;
 
   bool fluid(int i, int j, int k) const { return !solid.at(i, j, k); }

@@ -4,8 +4,8 @@
 //   Σ_f ρ₀_f (ψ_c − ψ_nb) = −Σ_f ±ρ₀_f u*_f        (per fluid cell c),
 // u_f ← u*_f − (ψ_+ − ψ_−). Walls (bottom, top) and faces touching a solid cell carry no flow;
 // open lateral boundaries hold ψ = 0 outside (free outflow and inflow); periodic ones wrap.
-// Solved by Eigen's preconditioned conjugate gradients (single-threaded, so the result does
-// not depend on the thread count), warm-started from the previous step's ψ.
+// Solved by Eigen's Jacobi-preconditioned conjugate gradients (single-threaded, so the result
+// does not depend on the thread count), warm-started from the previous step's ψ.
 #pragma once
 
 #include <memory>
