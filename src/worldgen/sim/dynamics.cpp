@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <worldgen/core/parallel.h>
+
 namespace wg::sim {
 
 BaseState hydrostatic_base(const GridShape& s, const std::function<double(double)>& theta_bar, double surface_pressure,
@@ -125,15 +127,19 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
   };
   FaceVelocity out = u;
   const auto face = [&](double i, double j, double k) { return s.origin + Vec3d(i, j, k) * s.dx; };
-  for (int k = 0; k < s.nz; ++k)
-    for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i <= s.nx; ++i) out.u[u.iu(i, j, k)] = L.lu.sample_point(trace(face(i, j + 0.5, k + 0.5)), s);
-  for (int k = 0; k < s.nz; ++k)
-    for (int j = 0; j <= s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) out.v[u.iv(i, j, k)] = L.lv.sample_point(trace(face(i + 0.5, j, k + 0.5)), s);
-  for (int k = 0; k <= s.nz; ++k)
-    for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) out.w[u.iw(i, j, k)] = L.lw.sample_point(trace(face(i + 0.5, j + 0.5, k)), s);
+  // every face from the old wind only: parallel over z-slabs, the same bytes on any thread count
+  wg::parallel_for(size_t(s.nz + 1), 1, [&](size_t k0, size_t k1) {
+    for (int k = int(k0); k < int(k1); ++k) {
+      if (k < s.nz) {
+        for (int j = 0; j < s.ny; ++j)
+          for (int i = 0; i <= s.nx; ++i) out.u[u.iu(i, j, k)] = L.lu.sample_point(trace(face(i, j + 0.5, k + 0.5)), s);
+        for (int j = 0; j <= s.ny; ++j)
+          for (int i = 0; i < s.nx; ++i) out.v[u.iv(i, j, k)] = L.lv.sample_point(trace(face(i + 0.5, j, k + 0.5)), s);
+      }
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) out.w[u.iw(i, j, k)] = L.lw.sample_point(trace(face(i + 0.5, j + 0.5, k)), s);
+    }
+  });
   u = std::move(out);
 }
 
