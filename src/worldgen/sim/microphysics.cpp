@@ -19,7 +19,7 @@ double total_water(const MoistState& s, const SolidMask& solid, const BaseState&
 }
 
 MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const BaseState& base, double dt,
-                                    std::vector<double>& precipitation, const Constants& kc) {
+                                    std::vector<double>& precipitation, const Constants& kc, bool rain) {
   const GridShape& g = s.qv.shape;
   const double V = g.cell_volume(), lc = kc.Lv / kc.cp;
   MicrophysicsStats st;
@@ -35,7 +35,7 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
         // autoconversion and accretion, implicit in q_r (DCMIP):
         // q_c' = (q_c − Δt·0.001·max(q_c − 0.001, 0)) / (1 + Δt·2.2·q_r^0.875)
         const double qc_new = (qc - dt * std::max(0.001 * (qc - 0.001), 0.0)) / (1.0 + dt * 2.2 * std::pow(std::max(qr, 0.0), 0.875));
-        const double prod = std::clamp(qc - qc_new, 0.0, qc);
+        const double prod = rain ? std::clamp(qc - qc_new, 0.0, qc) : 0.0;
         qc -= prod;
         qr += prod;
         st.rain_formed += rho * prod * V;

@@ -31,8 +31,10 @@ struct MicrophysicsStats {
 
 /// @brief One step of the moist physics. `precipitation` holds, per ground column
 /// (i + k·nx), the kg of rain collected so far; it is added to.
+/// `rain` false: condensation and evaporation of cloud only (no rain forms: the reversible
+/// moist thermodynamics of Bryan & Fritsch's benchmark).
 MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const BaseState& base, double dt,
-                                    std::vector<double>& precipitation, const Constants& k = {});
+                                    std::vector<double>& precipitation, const Constants& k = {}, bool rain = true);
 
 /// @brief Σ ρ₀ (q_v + q_c + q_r) V over the fluid cells, kg, summed in a fixed order.
 double total_water(const MoistState& s, const SolidMask& solid, const BaseState& base);

@@ -9,7 +9,7 @@
 namespace wg::sim {
 
 Model::Model(const ModelSetup& setup)
-    : wind(setup.shape), moist(setup.shape), m_shape(setup.shape), m_lateral(setup.lateral), m_k(setup.constants) {
+    : wind(setup.shape), moist(setup.shape), m_shape(setup.shape), m_lateral(setup.lateral), m_k(setup.constants), m_rain(setup.rain) {
   m_solid = setup.solid.solid.empty() ? SolidMask(setup.shape) : setup.solid;
   m_base = hydrostatic_base(m_shape, setup.theta_bar, setup.surface_pressure, m_k, m_theta_row);
   for (int j = 0; j < m_shape.ny; ++j)
@@ -106,7 +106,7 @@ StepStats Model::step(double dt) {
   }
   st.seconds_transport = since(t0);
   t0 = Clock::now();
-  st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k);
+  st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain);
   st.seconds_physics = since(t0);
   st.sediment_substeps = st.micro.sediment_substeps;
   return st;

@@ -28,6 +28,7 @@ struct ModelSetup {
   double surface_pressure = 100000.0;                    ///< Pa
   Constants constants;
   int tracers = 0;                                       ///< air-mass tracers
+  bool rain = true;                                      ///< false: cloud only, no rain (reversible)
 };
 
 struct StepStats {
@@ -74,6 +75,7 @@ class Model {
   SolidMask m_solid;
   BaseState m_base;
   Constants m_k;
+  bool m_rain = true;
   std::vector<double> m_theta_row, m_theta_v_bar;
   std::unique_ptr<PressureProjection> m_projection;
   AdvectDomain m_domain;

@@ -5,7 +5,11 @@
 // to round-off every step; two masses that never meet make no cloud.
 #include <worldgen/sim/model.h>
 
+#include <worldgen/sim/dynamics.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <gtest/gtest.h>
@@ -141,6 +145,95 @@ TEST(Model, SameStateWithOneAndTwoThreads) {
   const std::vector<double> one = run(1), two = run(2);
   ASSERT_EQ(one.size(), two.size());
   EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
+}
+
+}  // namespace
+}  // namespace wg::sim
+
+namespace wg::sim {
+namespace {
+
+// Bryan & Fritsch (2002)'s saturated bubble in this model's thermodynamics: a saturated,
+// moist-neutral atmosphere with 20 g/kg of total water (built by lifting a saturated parcel
+// from the surface, condensate kept), a +2 K cos² bubble of 2 km radius centred 2 km up in a
+// 20 × 10 km box (here 200 m cells, not their 100 m), reversible (no rain). It rises; its
+// water is conserved to round-off and its energy drift is measured.
+TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
+  const GridShape s{100, 50, 1, 200.0, Vec3d(0.0)};
+  const Constants k;
+  const double qt = 0.020, T0 = 295.0;
+  // the moist adiabat on a base state, three passes (the base state depends on the θ it is built from)
+  std::vector<double> theta(size_t(s.ny), 300.0), qv(size_t(s.ny)), qc(size_t(s.ny));
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<double> row;
+    const std::vector<double> th = theta;
+    const BaseState b = hydrostatic_base(
+        s, [&](double y) { return th[size_t(std::clamp(int(y / s.dx), 0, s.ny - 1))]; }, 100000.0, k, row);
+    Adjusted a = saturation_adjustment(T0, qt, 0.0, b.p_cell[0], k);
+    for (int j = 0; j < s.ny; ++j) {
+      if (j > 0) {
+        const double th_prev = a.T / b.exner_cell[size_t(j - 1)];
+        a = saturation_adjustment(th_prev * b.exner_cell[size_t(j)], a.qv, a.qc, b.p_cell[size_t(j)], k);
+      }
+      theta[size_t(j)] = a.T / b.exner_cell[size_t(j)];
+      qv[size_t(j)] = a.qv;
+      qc[size_t(j)] = a.qc;
+    }
+  }
+  ModelSetup set;
+  set.shape = s;
+  set.rain = false;
+  set.theta_bar = [theta, dx = s.dx, ny = s.ny](double y) { return theta[size_t(std::clamp(int(y / dx), 0, ny - 1))]; };
+  Model m(set);
+  for (int j = 0; j < s.ny; ++j)
+    for (int i = 0; i < s.nx; ++i) {
+      const double x = (i + 0.5) * s.dx - 10000.0, y = (j + 0.5) * s.dx - 2000.0, r = std::hypot(x, y) / 2000.0;
+      double th = theta[size_t(j)], v = qv[size_t(j)], c = qc[size_t(j)];
+      if (r < 1.0) {
+        // warmer by 2 cos²(πr/2) K at the same total water, then back to saturation
+        th += 2.0 * std::pow(std::cos(0.5 * M_PI * r), 2.0);
+        const Adjusted a = saturation_adjustment(th * m.base().exner_cell[size_t(j)], v, c, m.base().p_cell[size_t(j)], k);
+        th = a.T / m.base().exner_cell[size_t(j)], v = a.qv, c = a.qc;
+      }
+      m.moist.theta.at(i, j, 0) = th;
+      m.moist.qv.at(i, j, 0) = v;
+      m.moist.qc.at(i, j, 0) = c;
+    }
+  m.start();
+  const auto energy = [&] {
+    double e = 0;
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        const double T = m.moist.theta.at(i, j, 0) * m.base().exner_cell[size_t(j)];
+        const double u = 0.5 * (m.wind.u[m.wind.iu(i, j, 0)] + m.wind.u[m.wind.iu(i + 1, j, 0)]);
+        const double w = 0.5 * (m.wind.v[m.wind.iv(i, j, 0)] + m.wind.v[m.wind.iv(i, j + 1, 0)]);
+        e += m.base().rho_cell[size_t(j)] * (k.cp * T + k.Lv * m.moist.qv.at(i, j, 0) + 0.5 * (u * u + w * w));
+      }
+    return e * s.cell_volume();
+  };
+  const auto centroid = [&] {
+    double w = 0, wy = 0;
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        const double d = std::max(m.moist.theta.at(i, j, 0) - theta[size_t(j)], 0.0);
+        w += d;
+        wy += d * (j + 0.5) * s.dx;
+      }
+    return wy / w;
+  };
+  const double e0 = energy(), y0 = centroid();
+  double worst = 0, w_max = 0;
+  for (int step = 0; step < 250; ++step) {  // 1000 s
+    const StepStats st = m.step(4.0);
+    worst = std::max(worst, m.water_drift());
+    w_max = std::max(w_max, st.max_wind);
+  }
+  const double drift = (energy() - e0) / e0, y1 = centroid();
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_GT(y1 - y0, 1000.0) << "centroid " << y0 << " → " << y1 << " m";
+  EXPECT_LT(std::fabs(drift), 1e-3) << "energy drift " << drift;
+  std::printf("[ saturated bubble ] 1000 s: centroid %.0f → %.0f m, max wind %.1f m/s, water drift %.1e, energy drift %.2e\n", y0, y1,
+              w_max, worst, drift);
 }
 
 }  // namespace
