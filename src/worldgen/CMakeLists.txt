@@ -38,7 +38,7 @@ wg_library(render
   PUBLIC wg_geometry wg_volume wg_core
   PRIVATE TBB::tbb)
 wg_library(sim
-  SOURCES sim/thermo.cpp sim/projection.cpp sim/microphysics.cpp sim/dynamics.cpp sim/advect.cpp sim/model.cpp
+  SOURCES sim/thermo.cpp sim/projection.cpp sim/microphysics.cpp sim/dynamics.cpp sim/advect.cpp sim/model.cpp sim/rain_particles.cpp
   PUBLIC wg_core
   PRIVATE TBB::tbb Eigen3::Eigen)
 wg_library(scene
