@@ -209,18 +209,19 @@ def blocks_of(image):
     return image[: h // BLOCK * BLOCK, : w // BLOCK * BLOCK].reshape(h // BLOCK, BLOCK, w // BLOCK, BLOCK).mean(axis=(1, 3))
 
 
-def compare(ours, theirs, trans, rel, mean_tol, z=4.0):
+def compare(ours, theirs, trans, rel, mean_tol, z=4.0, dense_below=0.1, min_dense=4):
     """The stated test. Per block: |Δ| ≤ z·σ + rel·m_mitsuba. Over the blocks the medium
-    dominates (our camera-ray transmittance below 0.1 there), the mean of ours / mitsuba
-    within mean_tol of 1: this is what a small systematic error (a planted 5 % albedo error)
-    cannot hide from. Returns (passes, worst block's |Δ| / allowance, mean ratio, ratios)."""
+    dominates (our camera-ray transmittance below `dense_below` there, at least `min_dense`
+    of them), the mean of ours / mitsuba within mean_tol of 1: this is what a small
+    systematic error (a planted 5 % albedo error) cannot hide from. Returns (passes, worst
+    block's |Δ| / allowance, mean ratio, ratios)."""
     mo, vo = block_stats(ours)
     mt, vt = block_stats(theirs)
     allowed = z * np.sqrt(vo + vt) + rel * mt
     excess = np.abs(mo - mt) / np.maximum(allowed, 1e-12)
     ratio = mo / np.maximum(mt, 1e-12)
-    dense = blocks_of(trans) < 0.1
-    assert dense.sum() >= 4, f"the medium should dominate several blocks, got {int(dense.sum())}"
+    dense = blocks_of(trans) < dense_below
+    assert dense.sum() >= min_dense, f"the medium should dominate at least {min_dense} blocks, got {int(dense.sum())}"
     mean_ratio = float(ratio[dense].mean())
     # the mean ratio's own noise: each block ratio's variance ≈ (var_o + var_t) / m_t²
     se = float(np.sqrt(((vo + vt) / np.maximum(mt, 1e-12) ** 2)[dense].sum()) / dense.sum())

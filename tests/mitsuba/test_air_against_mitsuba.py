@@ -49,7 +49,7 @@ import numpy as np
 import pytest
 
 import harness
-from test_against_mitsuba import block_stats, blocks_of, read_exr, report
+from test_against_mitsuba import compare as compare_blocks, read_exr, report
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 WORLDGEN = pathlib.Path(os.environ.get("WORLDGEN", ROOT / "build" / "apps" / "cli" / "worldgen")).resolve()
@@ -198,19 +198,10 @@ def ours_pair(work, part, camera, integrator, max_depth, spp, scale=1.0):
     return images, read_exr(work / f"{tag}_1_transmittance.exr")[..., 0]
 
 
-def compare(ours, theirs, trans, rel, mean_tol, z=4.0):
-    """test_against_mitsuba.compare with the air's dense blocks: transmittance below DENSE_T."""
-    mo, vo = block_stats(ours)
-    mt, vt = block_stats(theirs)
-    allowed = z * np.sqrt(vo + vt) + rel * mt
-    excess = np.abs(mo - mt) / np.maximum(allowed, 1e-12)
-    ratio = mo / np.maximum(mt, 1e-12)
-    dense = blocks_of(trans) < DENSE_T
-    assert dense.sum() >= 24, f"the air should dominate most blocks, got {int(dense.sum())}"
-    mean_ratio = float(ratio[dense].mean())
-    se = float(np.sqrt(((vo + vt) / np.maximum(mt, 1e-12) ** 2)[dense].sum()) / dense.sum())
-    ok = bool(np.all(excess <= 1.0)) and abs(mean_ratio - 1.0) <= mean_tol + 3.0 * se
-    return ok, float(excess.max()), mean_ratio, ratio, se
+def compare(ours, theirs, trans, rel, mean_tol):
+    """test_against_mitsuba's test with the air's dense blocks: transmittance below DENSE_T,
+    most of the image."""
+    return compare_blocks(ours, theirs, trans, rel, mean_tol, dense_below=DENSE_T, min_dense=24)
 
 
 # what is compared: Rayleigh channel by channel (its σ differs 5.7× from red to blue and the

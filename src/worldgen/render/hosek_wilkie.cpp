@@ -57,9 +57,9 @@ HosekWilkie::HosekWilkie(float turbidity, const Rgb& albedo, float sun_elevation
   }
 }
 
-Rgb HosekWilkie::radiance(float cos_theta, float gamma) const {
+Rgb HosekWilkie::radiance(float cos_theta, float gamma, float cos_gamma) const {
   cos_theta = std::max(cos_theta, 0.0f);
-  const float cos_gamma = std::cos(gamma), cg2 = cos_gamma * cos_gamma, zenith = std::sqrt(cos_theta);
+  const float cg2 = cos_gamma * cos_gamma, zenith = std::sqrt(cos_theta);
   Rgb out;
   for (int c = 0; c < 3; ++c) {
     const float* p = m_params[c];

@@ -9,6 +9,8 @@
 // scene lit by this sky matches Mitsuba's `sunsky` emitter.
 #pragma once
 
+#include <cmath>
+
 #include <worldgen/render/color.h>
 
 namespace wg::render {
@@ -24,7 +26,9 @@ class HosekWilkie {
 
   /// @brief Sky radiance toward a view direction with zenith cosine `cos_theta` (≥ 0) and
   /// angle `gamma` (radians) to the sun.
-  Rgb radiance(float cos_theta, float gamma) const;
+  Rgb radiance(float cos_theta, float gamma) const { return radiance(cos_theta, gamma, std::cos(gamma)); }
+  /// @brief The same with cos γ known (no second trigonometric call).
+  Rgb radiance(float cos_theta, float gamma, float cos_gamma) const;
 
   /// @brief The sun's irradiance on a surface facing it (the disc's radiance with its limb
   /// darkening integrated over the disc), for a sun at `sun_elevation` radians (≥ 0).

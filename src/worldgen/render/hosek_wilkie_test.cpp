@@ -21,7 +21,7 @@ TEST(HosekWilkie, SkyEqualsMitsubaSunskyWithinOnePercent) {
   int checked = 0;
   double worst = 0;
   for (const SkyCase& c : kSkyCases) {
-    const HosekWilkie sky(c.turbidity, Rgb(c.albedo), float(c.sun_el * M_PI / 180.0));
+    const HosekWilkie sky(c.turbidity, Rgb(c.albedo), float(double(c.sun_el) * M_PI / 180.0));
     const Vec3d s = z_up(c.sun_el, 0.0), v = z_up(c.view_el, c.view_az);
     const float gamma = float(std::acos(std::clamp(dot(s, v), -1.0, 1.0)));
     const Rgb ours = sky.radiance(float(v.z), gamma);
@@ -41,7 +41,7 @@ TEST(HosekWilkie, SkyEqualsMitsubaSunskyWithinOnePercent) {
 
 TEST(HosekWilkie, SunIrradianceEqualsMitsubaSunskyWithinOnePercent) {
   for (const SunCase& c : kSunCases) {
-    const Rgb ours = HosekWilkie::sun_irradiance(c.turbidity, float(c.sun_el * M_PI / 180.0));
+    const Rgb ours = HosekWilkie::sun_irradiance(c.turbidity, float(double(c.sun_el) * M_PI / 180.0));
     const double peak = std::max({c.rgb[0], c.rgb[1], c.rgb[2]});
     for (int ch = 0; ch < 3; ++ch) {
       // 1 %, plus 0.02 % of the brightest channel for a red sun's blue (which Mitsuba's

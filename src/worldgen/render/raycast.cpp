@@ -84,7 +84,6 @@ class RaycastWorker final : public Integrator::Worker {
   std::array<CellEntry, 256> m_cells{};
   uint64_t m_camera = 0, m_shadow = 0, m_secondary = 0;
   double m_volume_s = 0, m_geometry_s = 0;
-  Rgb m_sky_mean;  // the sky's mean radiance over the sphere (the air's isotropic sky light)
 };
 
 class RaycastIntegrator final : public Integrator {
@@ -118,12 +117,6 @@ class RaycastIntegrator final : public Integrator {
 };
 
 RaycastWorker::RaycastWorker(const RaycastIntegrator& in) : m_in(in) {
-  if (in.scene.atmosphere.enabled && !in.scene.sky.black()) {
-    constexpr int kN = 32;
-    for (int a = 0; a < kN; ++a)
-      for (int b = 0; b < kN; ++b) m_sky_mean += in.scene.sky.radiance(sample_uniform_sphere((float(a) + 0.5f) / kN, (float(b) + 0.5f) / kN));
-    m_sky_mean = m_sky_mean / float(kN * kN);
-  }
   const size_t K = in.cache ? in.cache->quadrature().size() : 0;
   m_weights.resize(K * in.scene.materials.size());
   m_weight_stamp.assign(in.scene.materials.size(), 0);
@@ -355,7 +348,7 @@ Rgb RaycastWorker::integrate_air(const Vec3f& o, const Vec3f& d, float tmin, flo
   const double span = -std::expm1(-tau_total);  // 1 − T over [a, b]
   volume::MarchOptions shadow = m_in.march;
   shadow.inside_water = inside_water;
-  const Rgb sky_mean = m_sky_mean;
+  const Rgb sky_mean = s.sky.mean_radiance();  // the air's isotropic sky light
   Rgb L{};
   double lo = 0.0;  // the strata are in order: each inversion starts from the last
   for (int i = 0; i < n; ++i) {

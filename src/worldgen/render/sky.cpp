@@ -60,22 +60,25 @@ Sky::Sky(const PhysicalSky& p) : m_physical(true) {
 
 Rgb Sky::physical_radiance(const Vec3f& d) const {
   if (d.y < 0.0f) return m_ground;
-  const float gamma = std::acos(std::clamp(dot(d, m_sun_dir), -1.0f, 1.0f));
-  return m_model->radiance(d.y, gamma) * m_sky_scale;
+  const float cos_gamma = std::clamp(dot(d, m_sun_dir), -1.0f, 1.0f);
+  return m_model->radiance(d.y, std::acos(cos_gamma), cos_gamma) * m_sky_scale;
 }
 
 void Sky::tabulate() {
-  // the mean luminance of each bin (4 × 4 points) for importance sampling
+  // the mean luminance of each bin (4 × 4 points) for importance sampling; the bins are of
+  // equal solid angle, so their mean is the sphere's
   std::vector<float> w(kNu * kNv);
+  Rgb total;
   for (size_t j = 0; j < kNv; ++j)
     for (size_t i = 0; i < kNu; ++i) {
-      float sum = 0.0f;
+      Rgb sum;
       for (int a = 0; a < 4; ++a)
         for (int b = 0; b < 4; ++b)
-          sum += luminance(radiance(direction_of((float(i) + (float(a) + 0.5f) / 4.0f) / float(kNu),
-                                                 (float(j) + (float(b) + 0.5f) / 4.0f) / float(kNv))));
-      w[j * kNu + i] = sum / 16.0f;
+          sum += radiance(direction_of((float(i) + (float(a) + 0.5f) / 4.0f) / float(kNu), (float(j) + (float(b) + 0.5f) / 4.0f) / float(kNv)));
+      w[j * kNu + i] = luminance(sum) / 16.0f;
+      total += sum;
     }
+  m_mean = total / float(kNu * kNv * 16);
   m_dist = Distribution2D(w, kNu, kNv);
 }
 

@@ -56,6 +56,8 @@ class Sky {
   /// @brief Physical sky: the sun's irradiance on a surface facing it (0 below the horizon).
   const Rgb& sun_irradiance() const { return m_sun_irradiance; }
   const Vec3f& sun_direction() const { return m_sun_dir; }
+  /// @brief The mean radiance over the sphere (the sun's disc excluded).
+  const Rgb& mean_radiance() const { return m_mean; }
 
  private:
   void tabulate();
@@ -69,6 +71,7 @@ class Sky {
   bool m_black = false;
   bool m_uniform = false;  // zenith == horizon: sampled uniformly over the sphere, exactly
   Distribution2D m_dist;  // over (φ/2π, (1 − y)/2): equal-area bins, dω = 4π du dv
+  Rgb m_mean;
   // physical
   bool m_physical = false;
   std::optional<HosekWilkie> m_model;

@@ -45,15 +45,8 @@ struct PathState {
 
 class VolpathWorker final : public Integrator::Worker {
  public:
-  explicit VolpathWorker(const VolpathIntegrator& in) : m_in(in), m_s(in.scene), m_tracker(in.media) {
-    // the sky's mean radiance (luminance) over the sphere, for choosing emitters
-    float sum = 0.0f;
-    constexpr int kN = 16;
-    for (int a = 0; a < kN; ++a)
-      for (int b = 0; b < kN; ++b)
-        sum += luminance(m_s.sky.radiance(sample_uniform_sphere((float(a) + 0.5f) / kN, (float(b) + 0.5f) / kN)));
-    m_sky_luminance = sum / float(kN * kN);
-  }
+  explicit VolpathWorker(const VolpathIntegrator& in)
+      : m_in(in), m_s(in.scene), m_tracker(in.media), m_sky_luminance(luminance(in.scene.sky.mean_radiance())) {}
 
   Rgb sample(const Ray& ray, Sampler& sampler) override;
   void add_stats(RenderStats& st) const override {
@@ -102,7 +95,7 @@ class VolpathWorker final : public Integrator::Worker {
   const VolpathIntegrator& m_in;
   const RenderScene& m_s;
   MediaTracker m_tracker;
-  float m_sky_luminance = 0.0f;
+  float m_sky_luminance = 0.0f;  // the sky's mean luminance over the sphere, for choosing emitters
   uint64_t m_camera = 0, m_shadow = 0, m_secondary = 0, m_scatters = 0, m_bounces = 0, m_nulls = 0;
   double m_tightness = 0.0;  // Σ σ_t/σ̄ (hero channel) over every tentative collision
 };

@@ -30,16 +30,18 @@ struct PressureProjection::Impl {
   }
 
   // visits every face of fluid cell (i, j, k): f(neighbour cell index or −1 for an open
-  // outside, ρ₀ of the face, face's velocity slot, sign: +1 on the cell's + side)
-  template <typename F>
-  void faces(int i, int j, int k, FaceVelocity* u, F&& f) const {
+  // outside, ρ₀ of the face, the face's velocity in u (null when u is), sign: +1 on the
+  // cell's + side, whether the neighbour is outside); U is FaceVelocity or const FaceVelocity
+  template <typename U, typename F>
+  void faces(int i, int j, int k, U* u, F&& f) const {
+    const auto at = [](auto* values, size_t slot) { return values ? values->data() + slot : nullptr; };
     // x faces
     for (int side = 0; side < 2; ++side) {
       const int fi = side ? i + 1 : i, ni = wrap(side ? i + 1 : i - 1, s.nx);
       const size_t slot = size_t((size_t(k) * size_t(s.ny) + size_t(j)) * size_t(s.nx + 1) + size_t(fi));
       const double sign = side ? 1.0 : -1.0;
-      if (ni < 0) f(int64_t(-1), base.rho_cell[size_t(j)], &u->u[slot], sign, true);
-      else if (fluid(ni, j, k)) f(int64_t(s.index(ni, j, k)), base.rho_cell[size_t(j)], &u->u[slot], sign, false);
+      if (ni < 0) f(int64_t(-1), base.rho_cell[size_t(j)], at(u ? &u->u : nullptr, slot), sign, true);
+      else if (fluid(ni, j, k)) f(int64_t(s.index(ni, j, k)), base.rho_cell[size_t(j)], at(u ? &u->u : nullptr, slot), sign, false);
     }
     // y faces: walls at the bottom and the top
     for (int side = 0; side < 2; ++side) {
@@ -47,15 +49,15 @@ struct PressureProjection::Impl {
       if (nj < 0 || nj >= s.ny || !fluid(i, nj, k)) continue;
       const int fj = side ? j + 1 : j;
       const size_t slot = (size_t(k) * size_t(s.ny + 1) + size_t(fj)) * size_t(s.nx) + size_t(i);
-      f(int64_t(s.index(i, nj, k)), base.rho_face[size_t(fj)], &u->v[slot], side ? 1.0 : -1.0, false);
+      f(int64_t(s.index(i, nj, k)), base.rho_face[size_t(fj)], at(u ? &u->v : nullptr, slot), side ? 1.0 : -1.0, false);
     }
     // z faces
     for (int side = 0; side < 2; ++side) {
       const int fk = side ? k + 1 : k, nk = wrap(side ? k + 1 : k - 1, s.nz);
       const size_t slot = (size_t(fk) * size_t(s.ny) + size_t(j)) * size_t(s.nx) + size_t(i);
       const double sign = side ? 1.0 : -1.0;
-      if (nk < 0) f(int64_t(-1), base.rho_cell[size_t(j)], &u->w[slot], sign, true);
-      else if (fluid(i, j, nk)) f(int64_t(s.index(i, j, nk)), base.rho_cell[size_t(j)], &u->w[slot], sign, false);
+      if (nk < 0) f(int64_t(-1), base.rho_cell[size_t(j)], at(u ? &u->w : nullptr, slot), sign, true);
+      else if (fluid(i, j, nk)) f(int64_t(s.index(i, j, nk)), base.rho_cell[size_t(j)], at(u ? &u->w : nullptr, slot), sign, false);
     }
   }
 };
@@ -75,14 +77,14 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(size_t(m->n) * 7);
   bool open_face = false;
-  FaceVelocity dummy(shape);
+  const FaceVelocity* none = nullptr;  // the matrix needs the faces, not their velocities
   for (int k = 0; k < shape.nz; ++k)
     for (int j = 0; j < shape.ny; ++j)
       for (int i = 0; i < shape.nx; ++i) {
         const int64_t r = m->row[shape.index(i, j, k)];
         if (r < 0) continue;
         double diag = 0.0;
-        m->faces(i, j, k, &dummy, [&](int64_t nb, double rho, double*, double, bool outside) {
+        m->faces(i, j, k, none, [&](int64_t nb, double rho, const double*, double, bool outside) {
           diag += rho;
           if (outside) {
             open_face = true;
@@ -142,13 +144,12 @@ void PressureProjection::apply_walls(FaceVelocity& u) const {
 double PressureProjection::max_divergence(const FaceVelocity& u) const {
   const GridShape& s = m->s;
   double worst = 0.0;
-  FaceVelocity& uu = const_cast<FaceVelocity&>(u);
   for (int k = 0; k < s.nz; ++k)
     for (int j = 0; j < s.ny; ++j)
       for (int i = 0; i < s.nx; ++i) {
         if (m->solid.at(i, j, k)) continue;
         double d = 0.0;
-        m->faces(i, j, k, &uu, [&](int64_t, double rho, double* slot, double sign, bool) { d += sign * rho * *slot; });
+        m->faces(i, j, k, &u, [&](int64_t, double rho, const double* slot, double sign, bool) { d += sign * rho * *slot; });
         worst = std::max(worst, std::fabs(d) / m->base.rho_cell[size_t(j)]);
       }
   return worst;
