@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <stdexcept>
 
 #include <worldgen/sim/dynamics.h>
 
@@ -31,6 +33,86 @@ double Model::water_drift() const {
   double collected = 0.0;
   for (double p : precipitation) collected += p;
   return std::fabs(water_aloft() + collected - m_water_in - m_water_start) / std::max(m_water_start, 1e-300);
+}
+
+double Model::static_energy() const {
+  const GridShape& s = m_shape;
+  double e = 0.0;
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j) {
+      const double y = (j + 0.5) * s.dx, pi = m_base.exner_cell[size_t(j)], m = m_base.rho_cell[size_t(j)] * s.cell_volume();
+      for (int i = 0; i < s.nx; ++i) {
+        if (m_solid.at(i, j, k)) continue;
+        const size_t c = s.index(i, j, k);
+        e += (m_k.cp * moist.theta.v[c] * pi + m_k.Lv * moist.qv.v[c] + m_k.g * y) * m;
+      }
+    }
+  return e;
+}
+
+namespace {
+
+constexpr uint64_t kStateMagic = 0x31454154534d4957ull;  // "WIMSTAE1"
+
+void put(std::string& out, const void* p, size_t n) { out.append(static_cast<const char*>(p), n); }
+void put_vector(std::string& out, const std::vector<double>& v) {
+  const uint64_t n = v.size();
+  put(out, &n, sizeof n);
+  put(out, v.data(), n * sizeof(double));
+}
+
+struct Reader {
+  const std::string& in;
+  size_t at = 0;
+  void get(void* p, size_t n) {
+    if (at + n > in.size()) throw std::invalid_argument("model state: truncated");
+    std::memcpy(p, in.data() + at, n);
+    at += n;
+  }
+  void get_vector(std::vector<double>& v, bool exact = true) {
+    uint64_t n = 0;
+    get(&n, sizeof n);
+    if (exact && n != v.size()) throw std::invalid_argument("model state: a field does not fit this grid");
+    if (n > (in.size() - at) / sizeof(double)) throw std::invalid_argument("model state: truncated");
+    v.resize(n);
+    get(v.data(), n * sizeof(double));
+  }
+};
+
+}  // namespace
+
+std::string Model::save() const {
+  std::string out;
+  put(out, &kStateMagic, sizeof kStateMagic);
+  const int64_t dims[4] = {m_shape.nx, m_shape.ny, m_shape.nz, int64_t(tracers.size())};
+  put(out, dims, sizeof dims);
+  for (const auto* f : {&wind.u, &wind.v, &wind.w}) put_vector(out, *f);
+  for (const auto* f : {&moist.theta, &moist.qv, &moist.qc, &moist.qr}) put_vector(out, f->v);
+  for (const auto& t : tracers) put_vector(out, t.v);
+  put_vector(out, precipitation);
+  put(out, &m_water_in, sizeof m_water_in);
+  put_vector(out, m_projection->potential());
+  return out;
+}
+
+void Model::restore(const std::string& bytes) {
+  Reader r{bytes};
+  uint64_t magic = 0;
+  r.get(&magic, sizeof magic);
+  if (magic != kStateMagic) throw std::invalid_argument("model state: not a weather model state");
+  int64_t dims[4];
+  r.get(dims, sizeof dims);
+  if (dims[0] != m_shape.nx || dims[1] != m_shape.ny || dims[2] != m_shape.nz || dims[3] != int64_t(tracers.size()))
+    throw std::invalid_argument("model state: made for another grid");
+  for (auto* f : {&wind.u, &wind.v, &wind.w}) r.get_vector(*f);
+  for (auto* f : {&moist.theta, &moist.qv, &moist.qc, &moist.qr}) r.get_vector(f->v);
+  for (auto& t : tracers) r.get_vector(t.v);
+  r.get_vector(precipitation);
+  r.get(&m_water_in, sizeof m_water_in);
+  std::vector<double> psi;
+  r.get_vector(psi, false);
+  m_projection->set_potential(psi);
+  if (r.at != bytes.size()) throw std::invalid_argument("model state: trailing bytes");
 }
 
 void Model::start() {
@@ -70,7 +152,30 @@ void Model::start() {
       }
   m_water_start = water_aloft();
   m_water_in = 0.0;
+  m_wind0 = wind;
 }
+
+namespace {
+
+// Open sides: where the initial wind blew inward the face keeps it (the masses' inflow);
+// elsewhere the air leaves at the speed of the face inside it (zero gradient), never inward.
+void set_open_faces(FaceVelocity& u, const FaceVelocity& u0) {
+  const GridShape& s = u.shape;
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j) {
+      const size_t a = u.iu(0, j, k), b = u.iu(s.nx, j, k);
+      u.u[a] = u0.u[a] > 0 ? u0.u[a] : std::min(u.u[u.iu(1, j, k)], 0.0);
+      u.u[b] = u0.u[b] < 0 ? u0.u[b] : std::max(u.u[u.iu(s.nx - 1, j, k)], 0.0);
+    }
+  for (int j = 0; j < s.ny; ++j)
+    for (int i = 0; i < s.nx; ++i) {
+      const size_t a = u.iw(i, j, 0), b = u.iw(i, j, s.nz);
+      u.w[a] = u0.w[a] > 0 ? u0.w[a] : std::min(u.w[u.iw(i, j, 1)], 0.0);
+      u.w[b] = u0.w[b] < 0 ? u0.w[b] : std::max(u.w[u.iw(i, j, s.nz - 1)], 0.0);
+    }
+}
+
+}  // namespace
 
 StepStats Model::step(double dt) {
   using Clock = std::chrono::steady_clock;
@@ -79,6 +184,7 @@ StepStats Model::step(double dt) {
   auto t0 = Clock::now();
   advect_velocity(wind, m_lateral, dt);
   add_buoyancy(wind, moist, m_solid, m_theta_v_bar, dt, m_k);
+  if (m_lateral == Lateral::Open) set_open_faces(wind, m_wind0);
   st.seconds_wind = since(t0);
   t0 = Clock::now();
   const ProjectionStats ps = m_projection->project(wind);

@@ -10,6 +10,7 @@
 
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <worldgen/sim/advect.h>
@@ -68,6 +69,16 @@ class Model {
   double water_start() const { return m_water_start; }
   /// @brief |aloft + collected − in − start| / start.
   double water_drift() const;
+  /// @brief Σ (c_p T + L_v q_v + g y) ρ₀ V over fluid cells (J): the moist static energy aloft,
+  /// conserved by the moist physics up to what rain carries down (for the frame logs).
+  double static_energy() const;
+
+  /// @brief The evolving state (wind, θ, water, tracers, precipitation, water budget, the
+  /// pressure solver's warm start) as bytes; restore() on a Model made from the same setup
+  /// and started continues bit for bit.
+  std::string save() const;
+  /// @brief Throws std::invalid_argument when the bytes do not fit this model's grid.
+  void restore(const std::string& bytes);
 
  private:
   GridShape m_shape;
@@ -81,6 +92,7 @@ class Model {
   AdvectDomain m_domain;
   // inflow profiles per field (θ, q_v, q_c, q_r, tracers…), per side and row
   std::vector<std::vector<double>> m_inflow;  // [field][side·ny + j]
+  FaceVelocity m_wind0;                       // the initial wind: open sides' inflow
   double m_water_in = 0, m_water_start = 0;
 };
 

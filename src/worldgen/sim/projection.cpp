@@ -1,5 +1,7 @@
 #include <worldgen/sim/projection.h>
 
+#include <stdexcept>
+
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
 
@@ -15,7 +17,7 @@ struct PressureProjection::Impl {
   BaseState base;
   std::vector<int64_t> row;  // per cell: its unknown, −1 in solids
   int64_t n = 0;
-  bool singular = false;     // no open boundary: ψ is defined up to a constant
+  bool singular = false;     // ψ defined up to a constant (every boundary fixes its flux)
   Eigen::SparseMatrix<double> A;
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper, Eigen::DiagonalPreconditioner<double>> cg;
   Eigen::VectorXd psi;
@@ -85,10 +87,10 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
         if (r < 0) continue;
         double diag = 0.0;
         m->faces(i, j, k, none, [&](int64_t nb, double rho, const double*, double, bool outside) {
-          diag += rho;
           if (outside) {
-            open_face = true;
+            open_face = true;  // ∂ψ/∂n = 0: the open face's flow is given (inflow, or outflow from inside)
           } else {
+            diag += rho;
             const int64_t c = m->row[size_t(nb)];
             if (c != r) t.emplace_back(r, c, -rho);
             else diag -= rho;  // a one-cell periodic axis: the face connects the cell to itself
@@ -96,7 +98,8 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
         });
         t.emplace_back(r, r, diag);
       }
-  m->singular = !open_face;
+  (void)open_face;
+  m->singular = true;  // walls and open faces alike fix the flux: ψ is defined up to a constant
   m->A.resize(m->n, m->n);
   m->A.setFromTriplets(t.begin(), t.end());
   // a closed system is singular (constants): pin the first unknown's level by a tiny shift
@@ -109,6 +112,13 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
 }
 
 PressureProjection::~PressureProjection() = default;
+
+std::vector<double> PressureProjection::potential() const { return {m->psi.data(), m->psi.data() + m->psi.size()}; }
+
+void PressureProjection::set_potential(const std::vector<double>& psi) {
+  if (int64_t(psi.size()) != int64_t(m->n)) throw std::invalid_argument("PressureProjection::set_potential: wrong size");
+  m->psi = Eigen::Map<const Eigen::VectorXd>(psi.data(), Eigen::Index(psi.size()));
+}
 
 void PressureProjection::apply_walls(FaceVelocity& u) const {
   const GridShape& s = m->s;
@@ -155,8 +165,42 @@ double PressureProjection::max_divergence(const FaceVelocity& u) const {
   return worst;
 }
 
+void PressureProjection::balance_open_faces(FaceVelocity& u) const {
+  if (m->lateral != Lateral::Open) return;
+  const GridShape& s = m->s;
+  // Σ over the open faces of the outward mass flux ±ρ₀ u (per unit area), in a fixed order
+  double net = 0.0, out = 0.0, rho_sum = 0.0;
+  const auto visit = [&](auto&& f) {
+    for (int k = 0; k < s.nz; ++k)
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) {
+          if (i > 0 && i < s.nx - 1 && k > 0 && k < s.nz - 1) continue;
+          if (m->solid.at(i, j, k)) continue;
+          m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool outside) {
+            if (outside) f(rho, slot, sign);
+          });
+        }
+  };
+  visit([&](double rho, double* slot, double sign) {
+    const double flux = sign * rho * *slot;
+    net += flux;
+    if (flux > 0) out += flux;
+    rho_sum += rho;
+  });
+  if (net == 0.0 || rho_sum == 0.0) return;
+  if (out > 0.0 && out - net >= 0.0) {
+    const double scale = (out - net) / out;  // the outflow shrinks (or grows) to what flows in
+    visit([&](double rho, double* slot, double sign) {
+      if (sign * rho * *slot > 0) *slot *= scale;
+    });
+  } else {
+    visit([&](double, double* slot, double sign) { *slot -= sign * net / rho_sum; });
+  }
+}
+
 ProjectionStats PressureProjection::project(FaceVelocity& u) {
   apply_walls(u);
+  balance_open_faces(u);
   const GridShape& s = m->s;
   Eigen::VectorXd b(m->n);
   for (int k = 0; k < s.nz; ++k)
@@ -168,7 +212,7 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
         m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool) { d += sign * rho * *slot; });
         b[r] = -d;
       }
-  if (m->singular && m->n > 0) b.array() -= b.mean();  // consistent: the net outflow of a closed box is 0
+  if (m->singular && m->n > 0) b.array() -= b.mean();  // consistent: the net outflow is 0 (closed, or balanced open faces)
   m->psi = m->cg.solveWithGuess(b, m->psi);
   ProjectionStats st;
   st.iterations = int(m->cg.iterations());
@@ -183,8 +227,7 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
         if (r < 0) continue;
         const double pc = m->psi[r];
         m->faces(i, j, k, &u, [&](int64_t nb, double, double* slot, double sign, bool outside) {
-          if (sign > 0) *slot -= psi_at(nb) - pc;      // the + face: ψ_+ = neighbour (0 outside)
-          else if (outside) *slot -= pc - 0.0;          // an open − face: ψ_− = 0 outside
+          if (sign > 0 && !outside) *slot -= psi_at(nb) - pc;  // each inner face from its − cell; open faces keep their flow
         });
       }
   // periodic: the wrapped boundary faces were updated through their − cell (i = nx − 1 / k = nz − 1)

@@ -3,12 +3,16 @@
 // fluid cell, by subtracting the gradient of a pressure potential ψ that solves
 //   Σ_f ρ₀_f (ψ_c − ψ_nb) = −Σ_f ±ρ₀_f u*_f        (per fluid cell c),
 // u_f ← u*_f − (ψ_+ − ψ_−). Walls (bottom, top) and faces touching a solid cell carry no flow;
-// open lateral boundaries hold ψ = 0 outside (free outflow and inflow); periodic ones wrap.
+// open lateral faces carry the flow they are given (∂ψ/∂n = 0: the inflow the model
+// prescribes, the outflow it extrapolates from inside), first balanced so that as much air
+// leaves as enters; periodic ones wrap. (Holding ψ = 0 outside instead lets a column of warm
+// air at an open side rise without limit, a chimney with no hydrostatic pressure around it.)
 // Solved by Eigen's Jacobi-preconditioned conjugate gradients (single-threaded, so the result
 // does not depend on the thread count), warm-started from the previous step's ψ.
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include <worldgen/sim/grid.h>
 
@@ -31,6 +35,14 @@ class PressureProjection {
   double max_divergence(const FaceVelocity& u) const;
   /// @brief Sets to 0 the velocities of walls and faces touching a solid cell.
   void apply_walls(FaceVelocity& u) const;
+  /// @brief Open sides: scales the outflow through the open faces (or shifts every open face,
+  /// where nothing flows out) so that the net mass flux through them is zero, which the
+  /// Neumann problem needs. project() calls it first.
+  void balance_open_faces(FaceVelocity& u) const;
+  /// @brief The last solve's ψ (the next solve's warm start), one value per fluid cell; a
+  /// resumed run restores it so that it continues bit for bit.
+  std::vector<double> potential() const;
+  void set_potential(const std::vector<double>& psi);
 
  private:
   struct Impl;
