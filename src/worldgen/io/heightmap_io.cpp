@@ -113,7 +113,56 @@ model::HeightMap read_heightmap(const fs::path& path) {
   return read_with_gdal(path, ds.get());
 }
 
-void write_heightmap(const fs::path& path, const std::vector<float>& heights, int nx, int nz) {
+namespace {
+void register_gdal() {
+  static const bool registered = [] {
+    GDALAllRegister();
+    CPLSetErrorHandler(CPLQuietErrorHandler);
+    return true;
+  }();
+  (void)registered;
+}
+}  // namespace
+
+std::optional<Georeference> read_georeference(const fs::path& path) {
+  if (is_image_ext(lower_ext(path))) return std::nullopt;
+  register_gdal();
+  std::unique_ptr<GDALDataset, GdalCloser> ds(GDALDataset::Open(path.string().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  if (!ds) return std::nullopt;
+  Georeference g;
+  if (ds->GetGeoTransform(g.transform.data()) != CE_None) return std::nullopt;
+  if (const char* wkt = ds->GetProjectionRef()) g.wkt = wkt;
+  g.width = ds->GetRasterXSize();
+  g.height = ds->GetRasterYSize();
+  return g;
+}
+
+void write_geotiff(const fs::path& path, const std::vector<float>& values, int width, int height, const Georeference& geo,
+                   const std::string& description) {
+  register_gdal();
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
+  if (!driver) throw std::runtime_error("GDAL has no GTiff driver");
+  AtomicFile file(path);
+  {
+    char** options = nullptr;
+    options = CSLSetNameValue(options, "COMPRESS", "DEFLATE");
+    std::unique_ptr<GDALDataset, GdalCloser> ds(driver->Create(file.temp_path().string().c_str(), width, height, 1, GDT_Float32, options));
+    CSLDestroy(options);
+    if (!ds) throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), CPLGetLastErrorMsg()));
+    std::array<double, 6> t = geo.transform;
+    ds->SetGeoTransform(t.data());
+    if (!geo.wkt.empty()) ds->SetProjection(geo.wkt.c_str());
+    ds->SetMetadataItem("TIFFTAG_IMAGEDESCRIPTION", description.c_str());
+    GDALRasterBand* band = ds->GetRasterBand(1);
+    std::vector<float> copy = values;
+    if (band->RasterIO(GF_Write, 0, 0, width, height, copy.data(), width, height, GDT_Float32, 0, 0) != CE_None)
+      throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), CPLGetLastErrorMsg()));
+  }
+  file.commit();
+}
+
+void write_heightmap(const fs::path& path, const std::vector<float>& heights, int nx, int nz, const std::string& quantity,
+                     const std::string& unit) {
   const std::string ext = lower_ext(path);
   if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
     throw InputError(fmt::format("{}: height maps are written as .png (16-bit), .exr or .tif (float)", path.string()));
@@ -125,9 +174,9 @@ void write_heightmap(const fs::path& path, const std::vector<float>& heights, in
   bool ok = true;
   if (ext == ".png") {
     OIIO::ImageSpec spec(nx, nz, 1, OIIO::TypeDesc::UINT16);
-    spec.attribute("worldgen:height_min", lo);
-    spec.attribute("worldgen:height_max", hi);
-    spec.attribute("Description", fmt::format("worldgen height map: 0 = {} m, 65535 = {} m", lo, hi));
+    spec.attribute("worldgen:" + quantity + "_min", lo);
+    spec.attribute("worldgen:" + quantity + "_max", hi);
+    spec.attribute("Description", fmt::format("worldgen {} map: 0 = {} {}, 65535 = {} {}", quantity, lo, unit, hi, unit));
     std::vector<uint16_t> px(heights.size());
     const float span = hi > lo ? hi - lo : 1.0f;
     for (size_t n = 0; n < px.size(); ++n) px[n] = uint16_t(std::lround(65535.0f * (heights[n] - lo) / span));
@@ -135,7 +184,7 @@ void write_heightmap(const fs::path& path, const std::vector<float>& heights, in
   } else {
     OIIO::ImageSpec spec(nx, nz, 1, OIIO::TypeDesc::FLOAT);
     spec.channelnames = {"Y"};
-    spec.attribute("worldgen:units", "m");
+    spec.attribute("worldgen:units", unit);
     ok = out->open(file.temp_path().string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, heights.data());
   }
   ok = out->close() && ok;

@@ -3,7 +3,11 @@
 // with the texel size from the georeferencing). SCENE-FORMAT.md "Height maps".
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include <worldgen/model/heightmap.h>
 
@@ -15,6 +19,24 @@ model::HeightMap read_heightmap(const std::filesystem::path& path);
 
 /// @brief Writes heights (row-major, nx × nz, row 0 at min.z) atomically: `.png` as 16-bit
 /// normalised to [lo, hi] (stored in the file's metadata), `.exr`/`.tif` as 32-bit float metres.
-void write_heightmap(const std::filesystem::path& path, const std::vector<float>& heights, int nx, int nz);
+/// `quantity` and `unit` name what the values are in the metadata ("height", "m").
+void write_heightmap(const std::filesystem::path& path, const std::vector<float>& heights, int nx, int nz,
+                     const std::string& quantity = "height", const std::string& unit = "m");
+
+/// @brief A raster's place on the Earth: GDAL's affine geotransform (X = t0 + col·t1 + row·t2,
+/// Y = t3 + col·t4 + row·t5) and its coordinate system as WKT.
+struct Georeference {
+  std::array<double, 6> transform{};
+  std::string wkt;
+  int width = 0, height = 0;  ///< the raster's size
+};
+
+/// @brief The georeference of a GDAL raster; nullopt for images and rasters without one.
+std::optional<Georeference> read_georeference(const std::filesystem::path& path);
+
+/// @brief Writes a float32 GeoTIFF (row-major, width × height, row 0 first) with the
+/// georeference, atomically.
+void write_geotiff(const std::filesystem::path& path, const std::vector<float>& values, int width, int height, const Georeference& geo,
+                   const std::string& description);
 
 }  // namespace wg::io

@@ -16,7 +16,8 @@ float linear_to_srgb(float v) {
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
 }
 
-void write_image(const std::filesystem::path& path, int width, int height, int channels, const std::vector<float>& px) {
+void write_image(const std::filesystem::path& path, int width, int height, int channels, const std::vector<float>& px,
+                 const ImageMetadata& meta) {
   const auto ext = path.extension().string();
   if (ext != ".exr" && ext != ".png") throw InputError(fmt::format("{}: images are written as .png or .exr", path.string()));
   AtomicFile file(path);
@@ -27,10 +28,13 @@ void write_image(const std::filesystem::path& path, int width, int height, int c
     OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::FLOAT);
     if (channels == 1) spec.channelnames = {"Y"};
     spec.attribute("compression", "zip");
+    if (!meta.datetime.empty()) spec.attribute("DateTime", meta.datetime);
+    for (const auto& [k, v] : meta.strings) spec.attribute(k, v);
     ok = out->open(file.temp_path().string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data());
   } else {
     OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
     spec.attribute("oiio:ColorSpace", "sRGB");
+    for (const auto& [k, v] : meta.strings) spec.attribute(k, v);
     std::vector<uint8_t> bytes(px.size());
     for (size_t i = 0; i < px.size(); ++i) bytes[i] = uint8_t(std::lround(255.0f * linear_to_srgb(px[i])));
     ok = out->open(file.temp_path().string(), spec) && out->write_image(OIIO::TypeDesc::UINT8, bytes.data());

@@ -1,6 +1,7 @@
 #include <worldgen/io/mesh_io.h>
 
 #include <fstream>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <fmt/os.h>
@@ -49,6 +50,28 @@ void write_obj(const fs::path& tmp, const TriangleMesh& m) {
 }
 
 }  // namespace
+
+void write_points_ply(const fs::path& path, const PointCloud& p) {
+  const size_t n = p.positions.size() / 3, np = p.property_names.size();
+  if (p.positions.size() != 3 * n || p.properties.size() != n * np)
+    throw std::invalid_argument("write_points_ply: property count does not match the points");
+  AtomicFile file(path);
+  {
+    std::ofstream out(file.temp_path(), std::ios::binary);
+    out << "ply\nformat binary_little_endian 1.0\n";
+    if (!p.comment.empty()) out << "comment " << p.comment << "\n";
+    out << "element vertex " << n << "\nproperty float x\nproperty float y\nproperty float z\n";
+    for (const auto& name : p.property_names) out << "property float " << name << "\n";
+    out << "end_header\n";
+    for (size_t i = 0; i < n; ++i) {
+      out.write(reinterpret_cast<const char*>(&p.positions[3 * i]), 3 * sizeof(float));
+      if (np) out.write(reinterpret_cast<const char*>(&p.properties[np * i]), std::streamsize(np * sizeof(float)));
+    }
+    out.close();
+    if (!out) throw std::runtime_error(fmt::format("cannot write {}", file.temp_path().string()));
+  }
+  file.commit();
+}
 
 void write_mesh(const fs::path& path, const TriangleMesh& mesh) {
   const auto ext = path.extension().string();

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include <worldgen/core/mesh.h>
 
@@ -10,6 +12,18 @@ namespace wg::io {
 
 /// @brief Writes `.ply` or `.obj` by the extension. Throws InputError on another extension.
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh);
+
+/// @brief A point cloud with named per-point float properties (e.g. velocity, diameter).
+struct PointCloud {
+  std::vector<float> positions;  ///< x y z per point
+  std::vector<std::string> property_names;
+  std::vector<float> properties;  ///< property_names.size() floats per point
+  std::string comment;
+};
+
+/// @brief Writes a points-only binary PLY (an `element vertex` with x y z and the named float
+/// properties, no faces) atomically: Blender, MeshLab and Houdini open it as a point cloud.
+void write_points_ply(const std::filesystem::path& path, const PointCloud& points);
 
 /// @brief Reads a `.ply` (ASCII or binary little-endian; vertex x y z [nx ny nz], faces as
 /// index lists, polygons fanned) or `.obj` (v, vn, f with any of v, v/t, v//n, v/t/n;

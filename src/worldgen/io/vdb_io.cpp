@@ -1,5 +1,7 @@
 #include <worldgen/io/vdb_io.h>
 
+#include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include <openvdb/io/File.h>
@@ -40,6 +42,89 @@ void write_vdb(const fs::path& path, const volume::BakedVolume& v, const VdbFile
   } catch (const openvdb::Exception& e) {
     throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), e.what()));
   }
+  file.commit();
+}
+
+namespace {
+
+// OpenVDB's file header: magic (8 bytes), file version (4), library version (4 + 4), whether
+// grid offsets follow (1), then the UUID as 36 ASCII characters.
+constexpr size_t kUuidOffset = 21, kUuidLength = 36;
+
+void stamp_content_uuid(const fs::path& file) {
+  std::string bytes;
+  {
+    std::ifstream in(file, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  if (bytes.size() < kUuidOffset + kUuidLength || bytes[kUuidOffset + 8] != '-')
+    throw std::runtime_error(fmt::format("{}: unexpected OpenVDB header", file.string()));
+  // FNV-1a over everything but the UUID, twice with different bases: 128 bits
+  uint64_t h[2] = {0xcbf29ce484222325ull, 0x84222325cbf29ce4ull};
+  for (size_t n = 0; n < bytes.size(); ++n) {
+    if (n >= kUuidOffset && n < kUuidOffset + kUuidLength) continue;
+    for (auto& x : h) x = (x ^ uint8_t(bytes[n])) * 0x100000001b3ull;
+  }
+  const std::string hex = fmt::format("{:016x}{:016x}", h[0], h[1]);
+  const std::string uuid = hex.substr(0, 8) + "-" + hex.substr(8, 4) + "-" + hex.substr(12, 4) + "-" + hex.substr(16, 4) + "-" + hex.substr(20, 12);
+  std::fstream io(file, std::ios::binary | std::ios::in | std::ios::out);
+  io.seekp(std::streamoff(kUuidOffset));
+  io.write(uuid.data(), std::streamsize(uuid.size()));
+  if (!io) throw std::runtime_error(fmt::format("{}: cannot write", file.string()));
+}
+
+template <typename GridT, typename Value>
+typename GridT::Ptr dense_to_grid(const DenseLayout& l, const DenseGrid& d, Value background, Value make(const float*)) {
+  auto grid = GridT::create(background);
+  auto acc = grid->getAccessor();
+  const size_t c = size_t(d.components);
+  for (int k = 0; k < l.nz; ++k)
+    for (int j = 0; j < l.ny; ++j)
+      for (int i = 0; i < l.nx; ++i) {
+        const float* v = d.values + ((size_t(k) * size_t(l.ny) + size_t(j)) * size_t(l.nx) + size_t(i)) * c;
+        bool differs = d.all_active;
+        for (size_t a = 0; a < c && !differs; ++a) differs = v[a] != (c == 1 ? d.background : 0.0f);
+        if (differs) acc.setValue(openvdb::Coord(i, j, k), make(v));
+      }
+  return grid;
+}
+
+}  // namespace
+
+void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vector<DenseGrid>& grids,
+                     const std::map<std::string, std::string>& meta) {
+  volume::ensure_openvdb();
+  auto xf = openvdb::math::Transform::createLinearTransform(l.voxel);
+  xf->postTranslate(openvdb::Vec3d(l.origin.x + 0.5 * l.voxel, l.origin.y + 0.5 * l.voxel, l.origin.z + 0.5 * l.voxel));
+  openvdb::GridPtrVec out_grids;
+  for (const DenseGrid& d : grids) {
+    openvdb::GridBase::Ptr g;
+    if (d.components == 1) {
+      g = dense_to_grid<openvdb::FloatGrid, float>(l, d, d.background, [](const float* v) { return *v; });
+    } else {
+      auto vg = dense_to_grid<openvdb::Vec3SGrid, openvdb::Vec3s>(l, d, openvdb::Vec3s(0.0f),
+                                                              [](const float* v) { return openvdb::Vec3s(v[0], v[1], v[2]); });
+      vg->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+      g = vg;
+    }
+    g->setName(d.name);
+    g->setTransform(xf);
+    g->setGridClass(d.fog ? openvdb::GRID_FOG_VOLUME : openvdb::GRID_UNKNOWN);
+    for (const auto& [k, v] : d.meta) g->insertMeta(k, openvdb::StringMetadata(v));
+    out_grids.push_back(g);
+  }
+  openvdb::MetaMap m;
+  for (const auto& [k, v] : meta) m.insertMeta(k, openvdb::StringMetadata(v));
+  AtomicFile file(path);
+  try {
+    openvdb::io::File out(file.temp_path().string());
+    out.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
+    out.write(out_grids, m);
+    out.close();
+  } catch (const openvdb::Exception& e) {
+    throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), e.what()));
+  }
+  stamp_content_uuid(file.temp_path());
   file.commit();
 }
 
