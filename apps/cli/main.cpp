@@ -14,6 +14,7 @@
 #include <worldgen/scene/build.h>
 #include <worldgen/scene/render_job.h>
 #include <worldgen/scene/scene.h>
+#include <worldgen/scene/simulate.h>
 
 #include "progress_bar.h"
 
@@ -80,6 +81,35 @@ int run_render(const fs::path& scene_file, wg::scene::RenderOptions opt, const s
   return rep.stats.interrupted ? 1 : 0;
 }
 
+int run_simulate(const fs::path& scene_file, wg::scene::SimulateOptions opt, const std::string& report, int threads) {
+  wg::ThreadLimit limit(threads);
+  const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
+  wg::cli::ProgressBar bar;
+  opt.progress.report = [&](std::string_view stage, double f) { bar.update(stage, f); };
+  opt.progress.cancelled = [] { return g_interrupted != 0; };
+  opt.log = [&](const std::string& line) {
+    bar.finish_line();
+    fmt::print(stderr, "{}\n", line);
+  };
+  wg::scene::SimulateReport rep;
+  try {
+    rep = wg::scene::simulate(scene, opt);
+  } catch (const wg::Cancelled&) {
+    bar.finish_line();
+    fmt::print(stderr, "\nworldgen: interrupted; {} holds the frames written so far — run the same command again to resume\n",
+               opt.out_dir.string());
+    return 1;
+  }
+  bar.finish_line();
+  if (!report.empty()) wg::write_file_atomic(report, rep.to_json());
+  const double minutes = rep.simulated_seconds / 60.0;
+  fmt::print("simulated frames {}–{} ({} × {} × {} cells, {} steps, {} s) into {} in {:.2f} s: {:.2f} s per simulated minute, "
+             "{:.2f} M cell updates/s\n",
+             rep.first_frame, rep.last_frame, rep.nx, rep.ny, rep.nz, rep.steps, rep.simulated_seconds, opt.out_dir.string(), rep.seconds,
+             minutes > 0 ? rep.step_seconds / minutes : 0.0, rep.cell_updates_per_second() * 1e-6);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,6 +147,28 @@ int main(int argc, char** argv) {
   render->add_option("--aov", ropt.aovs, "Extra images: depth, transmittance (IMAGE_<aov>.exr)")->delimiter(',');
   render->add_option("--report", render_report, "Write a JSON report: seconds, spp, rays");
 
+  auto* simulate = app.add_subcommand("simulate", "Run the scene's weather ([simulation], air_mass volumes): frames of .vdb, rain .ply, "
+                                                  "precipitation maps; resumes from DIR's last frame");
+  fs::path sim_scene;
+  wg::scene::SimulateOptions sopt;
+  std::string sim_report;
+  int sim_threads = 0, sim_frames = 0, sim_width = 0, sim_height = 0, sim_spp = 0;
+  double sim_duration = 0;
+  simulate->add_option("scene", sim_scene, "Scene file (TOML) with a [simulation] table")->required()->check(CLI::ExistingFile);
+  simulate->add_option("--out", sopt.out_dir, "Output folder (created if missing)")->required();
+  auto* frames_opt = simulate->add_option("--frames", sim_frames, "Frames to reach (after the initial frame 0); overrides the duration")
+                         ->check(CLI::Range(0, 1000000));
+  auto* duration_opt = simulate->add_option("--duration", sim_duration, "Simulated seconds (overrides simulation.duration)")
+                           ->check(CLI::Range(1e-6, 1e9));
+  frames_opt->excludes(duration_opt);
+  simulate->add_option("--threads", sim_threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
+  simulate->add_flag("--render", sopt.render, "Render every frame through the scene's camera to DIR/frame_NNNN.png");
+  auto* sw_opt = simulate->add_option("--width", sim_width, "With --render: image width")->check(CLI::Range(1, 16384));
+  auto* sh_opt = simulate->add_option("--height", sim_height, "With --render: image height")->check(CLI::Range(1, 16384));
+  auto* ss_opt = simulate->add_option("--spp", sim_spp, "With --render: samples per pixel")->check(CLI::Range(1, 65536));
+  simulate->add_flag("--restart", sopt.restart, "Start from the scene even where DIR holds a saved state");
+  simulate->add_option("--report", sim_report, "Write a JSON report: grid, steps, seconds per simulated minute, cell updates/s");
+
   auto* info = app.add_subcommand("info", "Describe a .vdb file: grids, voxel counts, transforms, metadata");
   info->add_option("file", vdb_file, "OpenVDB file")->required()->check(CLI::ExistingFile);
 
@@ -137,6 +189,14 @@ int main(int argc, char** argv) {
       if (*height_opt) ropt.height = height;
       if (*seed_opt) ropt.seed = seed;
       return run_render(render_scene, ropt, render_report, render_threads);
+    }
+    if (*simulate) {
+      if (*frames_opt) sopt.frames = sim_frames;
+      if (*duration_opt) sopt.duration = sim_duration;
+      if (*sw_opt) sopt.width = sim_width;
+      if (*sh_opt) sopt.height = sim_height;
+      if (*ss_opt) sopt.spp = sim_spp;
+      return run_simulate(sim_scene, sopt, sim_report, sim_threads);
     }
     if (*info) {
       fmt::print("{}", wg::io::describe_vdb(vdb_file));

@@ -42,9 +42,9 @@ wg_library(sim
   PUBLIC wg_core
   PRIVATE TBB::tbb Eigen3::Eigen)
 wg_library(scene
-  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render_job.cpp
-  PUBLIC wg_render wg_volume wg_model wg_core tomlplusplus::tomlplusplus
-  PRIVATE wg_io)
+  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render_job.cpp scene/simulate.cpp
+  PUBLIC wg_render wg_sim wg_volume wg_model wg_core tomlplusplus::tomlplusplus
+  PRIVATE wg_io TBB::tbb)
 # NanoVDB's HDDA calls fminf per step; without finite-math gcc emits a libm call (a third of
 # the render time). The march code never relies on NaN or infinity.
 set_source_files_properties(volume/render_volume.cpp PROPERTIES COMPILE_OPTIONS "-ffinite-math-only")

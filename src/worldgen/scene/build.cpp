@@ -69,6 +69,7 @@ struct FieldMaker {
   void operator()(const model::CloudLayerParams& p) { inst.field = std::make_unique<model::CloudLayer>(p); }
   void operator()(const model::CumulusParams& p) { inst.field = std::make_unique<model::Cumulus>(p); }
   void operator()(const model::ConstantParams& p) { inst.field = std::make_unique<model::Constant>(p); }
+  void operator()(const AirMassDesc&) {}  // not baked: instantiate() skips air masses
   void operator()(const volume::VdbFieldParams& p) {
     try {
       inst.field = volume::load_vdb_field(p);
@@ -103,6 +104,7 @@ std::vector<VolumeInstance> instantiate(const Scene& scene) {
   std::vector<VolumeInstance> out;
   uint64_t total = 0;
   for (const VolumeDesc* v : scene.insertion_order()) {
+    if (v->kind == "air_mass") continue;  // the simulation's initial state, not a baked volume
     VolumeInstance inst;
     inst.desc = v;
     inst.lattice = volume::Lattice::fit(v->box, v->voxel_size);

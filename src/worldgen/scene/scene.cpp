@@ -7,6 +7,7 @@
 #include <regex>
 #include <sstream>
 
+#include <worldgen/core/rng.h>
 #include <worldgen/render/solar_position.h>
 #include <worldgen/scene/scene_parse.h>
 #include <worldgen/scene/toml_reader.h>
@@ -274,6 +275,73 @@ ObjectDesc parse_object(TomlReader r, MaterialTable& mt, const fs::path& dir, co
   return o;
 }
 
+void parse_simulation(TomlReader r, Scene& scene) {
+  SimulationDesc& d = scene.simulation;
+  d.seed = derive_seed(scene.world.seed, "simulation");
+  if (!r.present()) return;
+  d.present = true;
+  const auto lo = r.opt_vec3("min"), hi = r.opt_vec3("max");
+  if (bool(lo) != bool(hi)) r.fail(lo ? "max" : "min", "give the domain's min and max together (or neither: the air masses' union)");
+  if (lo) {
+    d.domain = {*lo, *hi};
+    for (int a = 0; a < 3; ++a)
+      if (!(d.domain.hi[a] > d.domain.lo[a]))
+        r.fail(fmt::format("max[{}]", a), fmt::format("must exceed min[{}] ({}), got {}", a, d.domain.lo[a], d.domain.hi[a]));
+  } else {
+    bool any = false;
+    for (const auto& v : scene.volumes) {
+      if (v.kind != "air_mass") continue;
+      d.domain = any ? Box3d{min(d.domain.lo, v.box.lo), max(d.domain.hi, v.box.hi)} : v.box;
+      any = true;
+    }
+    if (!any) r.fail("min", "the domain needs min and max, or at least one [[volume]] kind = \"air_mass\"");
+  }
+  d.cell_size = r.number_positive("cell_size", d.cell_size, 1e5, "m");
+  const Vec3d ext = d.domain.extent();
+  for (int a = 0; a < 3; ++a) {
+    const double cells = std::ceil(ext[a] / d.cell_size - 1e-9);
+    if (cells < 3)
+      r.fail("cell_size", fmt::format("gives {} cells along {} ({} m); the domain needs at least 3 per axis", cells, "xyz"[a], ext[a]));
+  }
+  d.time_step = r.opt_number("time_step", 1e-3, 600.0, "s");
+  d.cfl = r.number_open("cfl", d.cfl, 0.0, 2.0);
+  d.max_time_step = r.number("max_time_step", d.max_time_step, 1e-3, 600.0, "s");
+  d.duration = r.number_positive("duration", d.duration, 1e7, "s");
+  d.output_interval = r.number_positive("output_interval", d.output_interval, 1e6, "s");
+  if (d.time_step && *d.time_step > d.output_interval)
+    r.fail("time_step", fmt::format("must not exceed output_interval ({} s), got {}", d.output_interval, *d.time_step));
+  d.surface_pressure = r.number("surface_pressure", d.surface_pressure, 30000.0, 120000.0, "Pa");
+  d.lateral = r.string("lateral", d.lateral, {"open", "periodic"});
+  d.rain = r.boolean("rain", d.rain);
+  d.obstacles = r.boolean("obstacles", d.obstacles);
+  if (r.has("seed")) d.seed = uint64_t(r.integer("seed", 0, 0, std::numeric_limits<int64_t>::max()));
+  d.max_rain_drops = r.integer("max_rain_drops", d.max_rain_drops, 0, 100000000);
+  d.drop_radius = r.number("drop_radius", d.drop_radius, 0.0, 1e4, "m (0: cell_size / 25)");
+  d.temperature = r.number("temperature", d.temperature, 150.0, 350.0, "K (at the domain's floor)");
+  d.lapse_rate = r.number("lapse_rate", d.lapse_rate, -20.0, 20.0, "K/km (−dT/dy)");
+  d.relative_humidity = r.number("relative_humidity", d.relative_humidity, 0.0, 1.0);
+  d.wind = r.vec3("wind", d.wind, -150.0, 150.0);
+  TomlReader c = r.table("constants");
+  sim::Constants& k = d.constants;
+  k.Rd = c.number_positive("Rd", k.Rd, 1e4, "J/(kg K)");
+  k.cp = c.number_positive("cp", k.cp, 1e5, "J/(kg K)");
+  k.Lv = c.number("Lv", k.Lv, 0.0, 1e8, "J/kg");
+  k.p0 = c.number_positive("p0", k.p0, 1e6, "Pa");
+  k.g = c.number("g", k.g, 0.0, 100.0, "m/s²");
+  k.kappa = c.number_open("kappa", k.kappa, 0.0, 1.0);
+  c.finish();
+  r.finish();
+  // the masses must reach into the domain, and a run must keep the dry air's temperature positive
+  for (const auto& v : scene.volumes) {
+    if (v.kind != "air_mass") continue;
+    bool overlaps = true;
+    for (int a = 0; a < 3; ++a) overlaps = overlaps && v.box.lo[a] < d.domain.hi[a] && v.box.hi[a] > d.domain.lo[a];
+    if (!overlaps) throw KeyError(scene.file.string(), v.key + ".min", fmt::format("air mass \"{}\" lies outside the simulation domain", v.name));
+  }
+  if (d.temperature - d.lapse_rate * 1e-3 * ext.y < 100.0)
+    r.fail("lapse_rate", fmt::format("takes the background below 100 K at the domain's top ({} m up)", ext.y));
+}
+
 }  // namespace
 
 Scene parse_scene(const std::string& text, const fs::path& file) {
@@ -312,6 +380,11 @@ Scene parse_scene(const std::string& text, const fs::path& file) {
     scene.volumes.push_back(std::move(v));
   }
   for (auto& t : r.tables("object")) scene.objects.push_back(parse_object(t, mt, dir, scene.volumes));
+  parse_simulation(r.table("simulation"), scene);
+  for (const auto& v : scene.volumes)
+    if (v.kind == "air_mass" && !scene.simulation.present)
+      throw KeyError(fname, v.key + ".kind", "an air_mass needs a [simulation] table (the weather model's grid and clock)");
+  scene.text = text;
   r.finish();
   return scene;
 }

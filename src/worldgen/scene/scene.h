@@ -15,6 +15,7 @@
 #include <worldgen/model/constant.h>
 #include <worldgen/model/cumulus.h>
 #include <worldgen/model/terrain.h>
+#include <worldgen/sim/thermo.h>
 #include <worldgen/volume/vdb_field.h>
 
 namespace wg::scene {
@@ -108,6 +109,19 @@ struct TerrainDesc {
   double mesh_spacing = 0.0;                     ///< `output.mesh_spacing`, m (0 = the voxel size)
 };
 
+/// @brief `kind = "air_mass"`: a box of air for `worldgen simulate` (SPEC.md §7a). Its
+/// temperature is given at the box's floor (min.y) and falls with height at `lapse_rate`; its
+/// humidity is relative (Kessler's q_vs at the base state's pressure), linear from the floor
+/// to the top. Not baked and not rendered: the simulation's frames are.
+struct AirMassDesc {
+  std::optional<double> temperature;            ///< K at min.y
+  std::optional<double> potential_temperature;  ///< K at min.y (instead of temperature)
+  double lapse_rate = 6.5;                      ///< −dT/dy, K/km
+  double relative_humidity = 0.5;               ///< [0, 1] at min.y
+  double relative_humidity_top = 0.5;           ///< [0, 1] at max.y (default: relative_humidity)
+  Vec3d wind{0.0};                              ///< m/s
+};
+
 struct VolumeDesc {
   std::string name, kind;
   std::string key;  ///< "volume[2]", for messages after parsing
@@ -116,7 +130,33 @@ struct VolumeDesc {
   int64_t priority = 0;
   size_t order = 0;
   uint64_t seed = 0;
-  std::variant<TerrainDesc, model::CloudLayerParams, model::CumulusParams, model::ConstantParams, volume::VdbFieldParams> params;
+  std::variant<TerrainDesc, model::CloudLayerParams, model::CumulusParams, model::ConstantParams, volume::VdbFieldParams, AirMassDesc> params;
+};
+
+/// @brief The `[simulation]` table: the weather model's domain, grid, clock, boundaries,
+/// background air and constants (SPEC.md §7a; docs/scene-format.md "Simulation").
+struct SimulationDesc {
+  bool present = false;
+  Box3d domain;                    ///< `min`/`max` (default: the air masses' union)
+  double cell_size = 250.0;        ///< m
+  std::optional<double> time_step; ///< s; absent: per frame from `cfl`
+  double cfl = 0.7;                ///< (0, 2]: Δt = cfl · cell / max |u|, at most max_time_step
+  double max_time_step = 10.0;     ///< s
+  double duration = 3600.0;        ///< s
+  double output_interval = 60.0;   ///< s between frames
+  double surface_pressure = 100000.0;  ///< Pa at the domain's floor
+  std::string lateral = "open";    ///< "open" | "periodic"
+  bool rain = true;                ///< false: cloud only (reversible)
+  bool obstacles = true;           ///< the scene's solid voxels (terrain) block the flow
+  uint64_t seed = 0;               ///< display rain (default: from world.seed)
+  int64_t max_rain_drops = 100000; ///< display drops per frame, at most
+  double drop_radius = 0.0;        ///< rendered drop radius, m (0: cell_size / 25)
+  // the air outside every mass (and the base state)
+  double temperature = 288.15;     ///< K at the domain's floor
+  double lapse_rate = 6.5;         ///< K/km
+  double relative_humidity = 0.0;  ///< [0, 1]
+  Vec3d wind{0.0};                 ///< m/s
+  sim::Constants constants;
 };
 
 struct Scene {
@@ -130,6 +170,8 @@ struct Scene {
   std::vector<MaterialDesc> materials;
   std::vector<VolumeDesc> volumes;  ///< in file order
   std::vector<ObjectDesc> objects;
+  SimulationDesc simulation;
+  std::string text;  ///< the file's text (the simulation's state file keys on it)
 
   /// @brief Volumes in insertion order: descending `priority`, then file order.
   std::vector<const VolumeDesc*> insertion_order() const;

@@ -165,6 +165,19 @@ volume::VdbFieldParams parse_vdb(TomlReader& r, MaterialTable& mt, const fs::pat
   return p;
 }
 
+AirMassDesc parse_air_mass(TomlReader& r) {
+  AirMassDesc a;
+  if (r.has("temperature") && r.has("potential_temperature"))
+    r.fail("potential_temperature", "give the mass's temperature or its potential_temperature, not both");
+  a.temperature = r.opt_number("temperature", 150.0, 350.0, "K (at the box's min.y)");
+  a.potential_temperature = r.opt_number("potential_temperature", 150.0, 500.0, "K (at the box's min.y)");
+  a.lapse_rate = r.number("lapse_rate", a.lapse_rate, -20.0, 20.0, "K/km (−dT/dy)");
+  a.relative_humidity = r.number("relative_humidity", a.relative_humidity, 0.0, 1.0);
+  a.relative_humidity_top = r.number("relative_humidity_top", a.relative_humidity, 0.0, 1.0);
+  a.wind = r.vec3("wind", a.wind, -150.0, 150.0);
+  return a;
+}
+
 }  // namespace
 
 VolumeDesc parse_volume(TomlReader& r, MaterialTable& mt, const fs::path& dir, uint64_t world_seed) {
@@ -174,23 +187,27 @@ VolumeDesc parse_volume(TomlReader& r, MaterialTable& mt, const fs::path& dir, u
   static const std::regex kName("[A-Za-z0-9_.-]+");
   if (!std::regex_match(v.name, kName) || v.name == "." || v.name == "..")
     r.fail("name", fmt::format("must use only letters, digits, '_', '-' and '.', got \"{}\" (it names the output file)", v.name));
-  r.require("kind", "one of \"terrain\", \"cloud_layer\", \"cumulus\", \"constant\", \"vdb\"");
+  r.require("kind", "one of \"terrain\", \"cloud_layer\", \"cumulus\", \"constant\", \"vdb\", \"air_mass\"");
   v.kind = r.string("kind", "", {"terrain", "cloud_layer", "cumulus", "constant", "vdb", "air_mass"});
-  if (v.kind == "air_mass") r.fail("kind", "\"air_mass\" volumes belong to `worldgen simulate`, which this build does not have yet");
   v.box.lo = r.required_vec3("min");
   v.box.hi = r.required_vec3("max");
   for (int a = 0; a < 3; ++a)
     if (!(v.box.hi[a] > v.box.lo[a]))
       r.fail(fmt::format("max[{}]", a), fmt::format("must exceed min[{}] ({}), got {}", a, v.box.lo[a], v.box.hi[a]));
-  v.voxel_size = r.number_positive("voxel_size", 0.0, 1e6, "m");
-  r.require("voxel_size", "metres, > 0");
+  if (v.kind == "air_mass") {
+    if (r.has("voxel_size")) r.fail("voxel_size", "an air_mass takes the grid of [simulation] (its cell_size): remove voxel_size");
+  } else {
+    v.voxel_size = r.number_positive("voxel_size", 0.0, 1e6, "m");
+    r.require("voxel_size", "metres, > 0");
+  }
   v.priority = r.integer("priority", 0, -1000000, 1000000);
   v.seed = derive_seed(world_seed, "volume:" + v.name);
   if (v.kind == "terrain") v.params = parse_terrain(r, mt, dir, v);
   else if (v.kind == "cloud_layer") v.params = parse_cloud_layer(r, mt, v);
   else if (v.kind == "cumulus") v.params = parse_cumulus(r, mt, v);
   else if (v.kind == "constant") v.params = parse_constant(r, mt);
-  else v.params = parse_vdb(r, mt, dir, v);
+  else if (v.kind == "vdb") v.params = parse_vdb(r, mt, dir, v);
+  else v.params = parse_air_mass(r);
   r.finish();
   return v;
 }
