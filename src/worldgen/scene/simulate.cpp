@@ -284,6 +284,10 @@ std::vector<sim::RainDrop> frame_drops(const sim::Model& m, const SimulationDesc
   if (su.solids) {
     // a fluid cell may reach below the terrain's surface (the grid's staircase): no drop there
     std::erase_if(drops, [&](const sim::RainDrop& r) {
+      for (const auto& inst : su.solids->instances) {
+        const Box3d box = inst.terrain ? inst.terrain->params().box : Box3d{};
+        if (inst.terrain && box.contains(r.position) && r.position.y <= inst.terrain->height(r.position.x, r.position.z)) return true;
+      }
       for (const auto& v : su.solids->volumes)
         if (model::occupies(v->at(r.position).type)) return true;
       return false;

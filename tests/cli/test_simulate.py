@@ -1,0 +1,339 @@
+"""`worldgen simulate` end to end (SPEC.md §7a): the orographic example rains more on the
+windward slope than in the lee, rain lands on the terrain and the map sums to the water taken
+out of the air, masses that never meet or mix unsaturated make no cloud while saturated ones
+that meet do, the same files come out of 1 and 2 threads and of a run stopped and resumed,
+and bad keys exit 2 naming them."""
+import json
+import math
+import pathlib
+import signal
+import struct
+import subprocess
+import time
+import tomllib
+
+import numpy as np
+import pyopenvdb as vdb
+import pytest
+import toml
+from osgeo import gdal
+
+from conftest import ROOT, WORLDGEN, run
+
+gdal.UseExceptions()
+
+
+def scene_file(tmp_path, src, edit=None, name="scene.toml"):
+    """A copy of a scene (file or TOML text) with edits applied, file paths made absolute."""
+    if isinstance(src, pathlib.Path):
+        doc, base = tomllib.loads(src.read_text()), src.parent
+    else:
+        doc, base = tomllib.loads(src), tmp_path
+    for v in doc.get("volume", []):
+        if "heightmap" in v:
+            v["heightmap"] = str((base / v["heightmap"]).resolve())
+    if edit:
+        edit(doc)
+    path = tmp_path / name
+    path.write_text(toml.dumps(doc))
+    return path
+
+
+def thin_orographic(doc):
+    """The orographic example on a 2 km slice (4 cells) instead of 4 km: the same flow, half the cost."""
+    doc["simulation"]["min"][2], doc["simulation"]["max"][2] = -1000.0, 1000.0
+
+
+def read_exr(path):
+    import OpenImageIO as oiio
+    buf = oiio.ImageBuf(str(path))
+    assert buf.spec().get_string_attribute("worldgen:units") == "mm"
+    return buf.get_pixels(oiio.FLOAT)[:, :, 0].astype(np.float64)
+
+
+def dense(path, name, shape):
+    grid = vdb.read(str(path), name)
+    a = np.zeros(shape, dtype=np.float32)
+    grid.copyToArray(a, ijk=(0, 0, 0))
+    return a
+
+
+def read_ply_points(path):
+    data = path.read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode()
+    n = int(next(line.split()[2] for line in header.splitlines() if line.startswith("element vertex")))
+    props = [line.split()[2] for line in header.splitlines() if line.startswith("property float")]
+    assert "element face" not in header
+    return props, np.frombuffer(data[end:], dtype="<f4").reshape(n, len(props))
+
+
+@pytest.fixture(scope="module")
+def orographic(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("orographic")
+    scene = scene_file(tmp, ROOT / "scenes" / "orographic.toml", thin_orographic)
+    out = tmp / "out"
+    proc = run("simulate", scene, "--out", out, "--report", tmp / "report.json", check=True)
+    return out, tomllib.loads(scene.read_text()), json.loads((tmp / "report.json").read_text()), proc
+
+
+def ridge_height(x):
+    """data/ridge.png through scenes/orographic.toml: 1500 cos²(π x / 60 km) for |x| < 30 km."""
+    return np.where(np.abs(x) < 30000.0, 1500.0 * np.cos(np.pi * x / 60000.0) ** 2, 0.0)
+
+
+def test_orographic_rain_falls_on_the_windward_slope(orographic):
+    out, doc, report, _ = orographic
+    mm = read_exr(out / "precipitation.exr")      # rows along z, columns along x
+    assert mm.shape == (4, 240)
+    cell = doc["simulation"]["cell_size"]
+    x = doc["simulation"]["min"][0] + (np.arange(240) + 0.5) * cell
+    per_x = mm.mean(axis=0)
+    windward = per_x[(x > -30000) & (x < 0)].mean()
+    lee = per_x[(x > 0) & (x < 30000)].mean()
+    upwind_plain = per_x[x < -32000].mean()
+    print(f"[orographic] 2 h: windward slope {windward:.2f} mm, lee slope {lee:.2f} mm, upwind plain {upwind_plain:.3f} mm")
+    assert windward > 2.0 * lee, f"windward {windward:.2f} mm vs lee {lee:.2f} mm: no rain shadow"
+    assert windward > 1.0, "the windward slope gets a real shower"
+    assert upwind_plain < 0.05 * windward, "the plain before the ridge stays nearly dry"
+    assert report["max_water_drift"] <= 1e-12
+
+
+def test_water_is_conserved_and_the_map_sums_to_the_water_removed(orographic):
+    out, doc, _, _ = orographic
+    cell = doc["simulation"]["cell_size"]
+    logs = sorted(out.glob("frame_*.json"))
+    assert len(logs) == 25  # frame 0 and one every 5 minutes for 2 hours
+    for f in logs:
+        w = json.loads(f.read_text())["water"]
+        aloft = w["vapour_kg"] + w["cloud_kg"] + w["rain_aloft_kg"]
+        residual = abs(aloft + w["collected_kg"] - w["net_inflow_kg"] - w["start_kg"]) / w["start_kg"]
+        assert residual <= 1e-12 and w["relative_drift"] <= 1e-12, f.name
+    last = json.loads(logs[-1].read_text())
+    collected = last["water"]["collected_kg"]
+    assert collected > 0
+    # the map is in mm: 1 kg on a cell² column is 1 / cell² mm; float32 pixels
+    assert read_exr(out / "precipitation.exr").sum() * cell * cell == pytest.approx(collected, rel=1e-5)
+    # and it grew by each frame's precipitated kg
+    assert sum(json.loads(f.read_text())["frame_kg"]["precipitated"] for f in logs) == pytest.approx(collected, rel=1e-9)
+
+
+def test_rain_lands_on_the_terrain_never_inside_it(orographic):
+    out, doc, _, _ = orographic
+    mm = read_exr(out / "precipitation.exr")
+    assert (mm >= 0).all()
+    props, drops = read_ply_points(out / "rain_0024.ply")
+    assert props == ["x", "y", "z", "vx", "vy", "vz", "diameter"]
+    assert len(drops) > 1000
+    xyz = drops[:, :3]
+    diameter = drops[:, 6]
+    lo, hi = np.array(doc["simulation"]["min"]), np.array(doc["simulation"]["max"])
+    assert (xyz >= lo - 1e-3).all() and (xyz <= hi + 1e-3).all()
+    # the heightmap is sampled at 250 m texels and interpolated bilinearly: within 2 m of the cos²
+    assert (xyz[:, 1] >= ridge_height(xyz[:, 0].astype(np.float64)) - 2.0).all(), "a drop below the ground"
+    # Marshall–Palmer sizes: mean diameter 1/λ = R^0.21 / 4.1 mm
+    assert (diameter > 0).all() and 0.3 < diameter.mean() < 2.0, "Marshall–Palmer: mean diameter 1/λ, 0.5 … 1.2 mm for 1 … 50 mm/h"
+
+
+def test_frames_hold_the_promised_grids(orographic):
+    out, doc, _, _ = orographic
+    grid = vdb.readAllGridMetadata(str(out / "frame_0024.vdb"))
+    names = sorted(g.name for g in grid)
+    assert names == ["density", "q_c", "q_r", "q_v", "temperature", "tracer_maritime", "velocity"]
+    meta = {g.name: g for g in grid}
+    assert "cell-centred" in meta["velocity"]["worldgen:staggering"]
+    shape = (240, 20, 4)
+    qc = dense(out / "frame_0024.vdb", "q_c", shape)
+    density = dense(out / "frame_0024.vdb", "density", shape)
+    T = dense(out / "frame_0024.vdb", "temperature", shape)
+    assert qc.max() > 1e-4
+    # density = 3 × cloud water in g/m³ (ρ₀ between 0.4 and 1.25 kg/m³ in this domain)
+    ratio = density[qc > 1e-5] / (3000.0 * qc[qc > 1e-5])
+    assert (ratio > 0.4).all() and (ratio < 1.25).all()
+    # the air cools with height: the domain's floor is about 290 K, 10 km up about 230 K
+    fluid = T > 0
+    col = T[200, :, 0]
+    assert col[0] == pytest.approx(290.15, abs=3.0) and col[-1] == pytest.approx(290.15 - 6.5 * 9.75, abs=6.0)
+    assert fluid.sum() < T.size, "the ridge's cells are solid (no air)"
+
+
+def test_precipitation_png_is_16_bit(orographic):
+    out, _, _, _ = orographic
+    data = (out / "precipitation.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert struct.unpack(">IIB", data[16:25]) == (240, 4, 16)
+
+
+TWO_MASSES = """
+[world]
+seed = 3
+[simulation]
+min = [0.0, 0.0, 0.0]
+max = [16000.0, 2000.0, 1000.0]
+cell_size = 250.0
+duration = 1200.0
+output_interval = 300.0
+lateral = "periodic"
+temperature = {bg_t}
+lapse_rate = 6.5
+relative_humidity = {bg_rh}
+[[volume]]
+name = "west"
+kind = "air_mass"
+min = [{west_min}, 0.0, 0.0]
+max = [{west_max}, 2000.0, 1000.0]
+temperature = {west_t}
+relative_humidity = {west_rh}
+[[volume]]
+name = "east"
+kind = "air_mass"
+min = [{east_min}, 0.0, 0.0]
+max = [{east_max}, 2000.0, 1000.0]
+temperature = {east_t}
+relative_humidity = {east_rh}
+"""
+
+
+def two_masses(tmp_path, name, **kw):
+    scene = scene_file(tmp_path, TWO_MASSES.format(**kw), name=name + ".toml")
+    out = tmp_path / name
+    run("simulate", scene, "--out", out, check=True)
+    shape = (64, 8, 4)
+    return {g: dense(out / "frame_0004.vdb", g, shape) for g in ("q_c", "tracer_west", "tracer_east")}
+
+
+def test_masses_that_never_meet_make_no_cloud(tmp_path):
+    # a moist, cool mass and a dry, warmer one with the same virtual temperature (so that neither
+    # runs under the other), 6 km of still air between them of that virtual temperature too:
+    # T_v = T (1 + 0.61 q_v) = 284.35 K for 283.15 K at 90 %, 283.90 K at 30 %, 283.53 K at 60 %
+    f = two_masses(tmp_path, "apart", bg_t=283.53, bg_rh=0.6, west_min=1000.0, west_max=5000.0, west_t=283.15, west_rh=0.9,
+                   east_min=11000.0, east_max=15000.0, east_t=283.90, east_rh=0.3)
+    assert f["q_c"].max() == 0.0
+    assert (f["tracer_west"] * f["tracer_east"]).max() < 1e-4, "they never share a cell"
+    assert f["tracer_west"][:24].max() > 0.99 and f["tracer_east"][40:].max() > 0.99
+
+
+@pytest.mark.parametrize("rh", [0.35, 0.97])
+def test_a_mixture_that_stays_unsaturated_makes_no_cloud(tmp_path, rh):
+    # a warm and a cool mass side by side: the cool one runs under the warm one and they mix
+    # along the front. At 35 % humidity every mixture and every lifted parcel (at most 2 km, the
+    # domain's depth, against a lifting condensation level near 2.8 km) stays unsaturated; the
+    # same flow at 97 % condenses (the control: the check can fail).
+    f = two_masses(tmp_path, f"rh{rh}", bg_t=284.15, bg_rh=rh, west_min=0.0, west_max=8000.0, west_t=286.15, west_rh=rh,
+                   east_min=8000.0, east_max=16000.0, east_t=282.15, east_rh=rh)
+    mixed = (f["tracer_west"] > 0.1) & (f["tracer_east"] > 0.1)
+    assert mixed.sum() > 50, "the masses did meet and mix"
+    if rh < 0.5:
+        assert f["q_c"].max() == 0.0
+    else:
+        assert (f["q_c"] > 1e-5).sum() > 20 and f["q_c"][mixed].max() > 1e-4
+
+
+SMALL = dict(edit=lambda d: (thin_orographic(d), d["simulation"].update(duration=900.0)))
+
+
+def test_same_files_with_one_and_two_threads(tmp_path):
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml", SMALL["edit"])
+    for t in (1, 2):
+        run("simulate", scene, "--out", tmp_path / f"t{t}", "--threads", t, check=True)
+    names = sorted(p.name for p in (tmp_path / "t1").iterdir())
+    assert "precipitation.exr" in names and "rain_0003.ply" in names and "simulation.state" in names
+    for n in names:
+        assert (tmp_path / "t1" / n).read_bytes() == (tmp_path / "t2" / n).read_bytes(), n
+
+
+def test_a_stopped_run_resumes_to_the_same_bytes(tmp_path):
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml", SMALL["edit"])
+    run("simulate", scene, "--out", tmp_path / "whole", check=True)
+    # Ctrl-C after the first frame, then the same command again
+    out = tmp_path / "stopped"
+    proc = subprocess.Popen([str(WORLDGEN), "simulate", str(scene), "--out", str(out), "--threads", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (out / "frame_0001.json").exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert "resume" in err
+    assert not (out / "frame_0003.vdb").exists()
+    again = run("simulate", scene, "--out", out, check=True)
+    assert "resuming after frame" in again.stderr
+    for n in sorted(p.name for p in (tmp_path / "whole").iterdir()):
+        assert (out / n).read_bytes() == (tmp_path / "whole" / n).read_bytes(), n
+
+
+def test_a_state_of_another_scene_is_refused(tmp_path):
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml", lambda d: (SMALL["edit"](d), d["simulation"].update(duration=300.0)))
+    out = tmp_path / "out"
+    run("simulate", scene, "--out", out, check=True)
+    changed = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml",
+                         lambda d: (SMALL["edit"](d), d["simulation"].update(duration=300.0, relative_humidity=0.4)), name="changed.toml")
+    proc = run("simulate", changed, "--out", out)
+    assert proc.returncode == 2 and "simulation.state" in proc.stderr and "--restart" in proc.stderr
+    assert run("simulate", changed, "--out", out, "--restart").returncode == 0
+
+
+def test_render_writes_a_numbered_image_sequence(tmp_path):
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml",
+                       lambda d: (SMALL["edit"](d), d["simulation"].update(duration=600.0), d["render"].update(spp=1, max_depth=4)))
+    run("simulate", scene, "--out", tmp_path / "out", "--render", "--width", 48, "--height", 27, check=True)
+    for f in range(3):
+        data = (tmp_path / "out" / f"frame_{f:04d}.png").read_bytes()
+        assert struct.unpack(">II", data[16:24]) == (48, 27)
+
+
+def test_front_over_the_dem_writes_a_georeferenced_map(tmp_path):
+    scene = scene_file(tmp_path, ROOT / "scenes" / "front.toml",
+                       lambda d: (d["simulation"].update(duration=600.0, cell_size=1000.0), d["volume"][0].update(voxel_size=200.0)))
+    out = tmp_path / "out"
+    run("simulate", scene, "--out", out, check=True)
+    ds = gdal.Open(str(out / "precipitation.tif"))
+    dem = gdal.Open(str(ROOT / "data" / "jacksboro_fault_dem.tif"))
+    gt, dt = ds.GetGeoTransform(), dem.GetGeoTransform()
+    # the domain starts at the terrain's corner, so the map starts at the DEM's corner
+    assert gt[0] == pytest.approx(dt[0], abs=1e-9) and gt[3] == pytest.approx(dt[3], abs=1e-9)
+    # 1 km cells: the DEM's 30.0 km (403 texels) become 31 columns of 403/30.0 texels' width each
+    cols, rows = ds.RasterXSize, ds.RasterYSize
+    assert (cols, rows) == (30, 32)
+    assert gt[1] == pytest.approx(dt[1] * dem.RasterXSize / 29.98, rel=2e-3)
+    assert gt[5] < 0, "north up: row 0 at the north (the scene's −z)"
+    assert "4326" in ds.GetProjection() or "WGS 84" in ds.GetProjection()
+    assert ds.GetRasterBand(1).ReadAsArray().shape == (32, 30)
+
+
+BAD = [
+    ("no simulation table", lambda d: d.pop("simulation"), "volume[1].kind"),
+    ("zero cell size", lambda d: d["simulation"].update(cell_size=0.0), "simulation.cell_size"),
+    ("cells too big for the domain", lambda d: d["simulation"].update(cell_size=5000.0), "simulation.cell_size"),
+    ("Courant number above 2", lambda d: d["simulation"].update(cfl=3.0), "simulation.cfl"),
+    ("unknown boundary", lambda d: d["simulation"].update(lateral="closed"), "simulation.lateral"),
+    ("misspelled key", lambda d: d["simulation"].update(duraton=60.0), "simulation.duraton"),
+    ("time step above the interval", lambda d: d["simulation"].update(time_step=600.0), "simulation.time_step"),
+    ("humidity above 1", lambda d: d["volume"][1].update(relative_humidity=1.5), "volume[1].relative_humidity"),
+    ("both temperatures", lambda d: d["volume"][1].update(potential_temperature=300.0), "volume[1].potential_temperature"),
+    ("air mass with a voxel size", lambda d: d["volume"][1].update(voxel_size=10.0), "volume[1].voxel_size"),
+    ("air mass outside the domain", lambda d: d["volume"][1].update(min=[70000.0, 0.0, -1000.0], max=[80000.0, 100.0, 1000.0]),
+     "volume[1].min"),
+    ("wind too strong", lambda d: d["volume"][1].update(wind=[400.0, 0.0, 0.0]), "volume[1].wind"),
+    ("bad constant", lambda d: d["simulation"].update(constants={"cp": -1.0}), "simulation.constants.cp"),
+    ("memory budget", lambda d: (d["world"].update(memory_budget_mib=1), d["simulation"].update(cell_size=100.0)), "simulation.cell_size"),
+]
+
+
+@pytest.mark.parametrize("what,edit,key", BAD, ids=[b[0] for b in BAD])
+def test_bad_simulation_input_exits_2_naming_the_key(tmp_path, what, edit, key):
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml", edit)
+    out = tmp_path / "out"
+    proc = run("simulate", scene, "--out", out)
+    assert proc.returncode == 2, proc.stderr
+    assert key in proc.stderr and str(scene) in proc.stderr, proc.stderr
+    assert not out.exists() or not any(out.glob("frame_*")), "nothing written"
+
+
+def test_bad_options_exit_2(tmp_path):
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml", thin_orographic)
+    proc = run("simulate", scene, "--out", tmp_path / "o", "--frames", 2, "--duration", 60)
+    assert proc.returncode == 2 and "excludes" in proc.stderr
+    proc = run("simulate", ROOT / "scenes" / "cumulus_study.toml", "--out", tmp_path / "o")
+    assert proc.returncode == 2 and "simulation" in proc.stderr
