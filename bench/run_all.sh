@@ -15,6 +15,8 @@ echo "== default scene: worldgen build (wall seconds, peak resident memory)"
 bash bench/default_scene.sh
 echo "== weather model step (items_per_second = cell updates/s; s_per_sim_minute at a 5 s step)"
 ./build/bench/wg_bench_sim --benchmark_min_time=2 2>/dev/null | grep BM_
+echo "== worldgen simulate: the front scene at 500 m and at 250 m cells (the valley target)"
+.venv/bin/python bench/simulate_front.py
 echo "== default scene render"; bash bench/render_default.sh
 echo "== volpath against Mitsuba 3 on the benchmark cumulus (time to equal error; ~15 min)"
 .venv/bin/python bench/volpath_vs_mitsuba.py

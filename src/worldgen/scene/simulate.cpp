@@ -363,17 +363,18 @@ struct FrameLog {
 
 std::string frame_json(const FrameLog& f, const sim::Model& m) {
   const sim::GridShape& s = m.shape();
-  double collected = 0, cloud = 0, rain = 0, vapour = 0;
-  for (double p : m.precipitation) collected += p;
+  sim::CompensatedSum collected_sum, cloud_sum, rain_sum, vapour_sum;
+  for (double p : m.precipitation) collected_sum.add(p);
   for (int k = 0; k < s.nz; ++k)
     for (int j = 0; j < s.ny; ++j)
       for (int i = 0; i < s.nx; ++i) {
         if (m.solid().at(i, j, k)) continue;
         const double mass = m.base().rho_cell[size_t(j)] * s.cell_volume();
-        vapour += mass * m.moist.qv.at(i, j, k);
-        cloud += mass * m.moist.qc.at(i, j, k);
-        rain += mass * m.moist.qr.at(i, j, k);
+        vapour_sum.add(mass * m.moist.qv.at(i, j, k));
+        cloud_sum.add(mass * m.moist.qc.at(i, j, k));
+        rain_sum.add(mass * m.moist.qr.at(i, j, k));
       }
+  const double collected = collected_sum.value(), vapour = vapour_sum.value(), cloud = cloud_sum.value(), rain = rain_sum.value();
   return fmt::format(
       "{{\n  \"frame\": {},\n  \"time\": {},\n  \"steps\": {},\n  \"dt\": {},\n"
       "  \"water\": {{\"start_kg\": {:.17g}, \"vapour_kg\": {:.17g}, \"cloud_kg\": {:.17g}, \"rain_aloft_kg\": {:.17g}, "

@@ -274,14 +274,14 @@ void face_fluxes(const Setup& st, const double* q, const Inflows& in, FaceFluxes
 /// The mass entering through open sides in one stage, summed in a fixed order.
 double boundary_mass(const Setup& st, const FaceFluxes& g) {
   const GridShape& s = st.s;
-  double sum = 0.0;
+  CompensatedSum sum;
   if (!st.px)
     for (int k = 0; k < s.nz; ++k)
-      for (int j = 0; j < s.ny; ++j) sum += g.gx[st.ux(0, j, k)] - g.gx[st.ux(s.nx, j, k)];
+      for (int j = 0; j < s.ny; ++j) sum.add(g.gx[st.ux(0, j, k)]), sum.add(-g.gx[st.ux(s.nx, j, k)]);
   if (!st.pz)
     for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) sum += g.gz[st.wz(i, j, 0)] - g.gz[st.wz(i, j, s.nz)];
-  return sum;
+      for (int i = 0; i < s.nx; ++i) sum.add(g.gz[st.wz(i, j, 0)]), sum.add(-g.gz[st.wz(i, j, s.nz)]);
+  return sum.value();
 }
 
 /// out = qs + divergence of G (average = false), or ½ q0 + ½ (qs + divergence of G); fluid cells only.
@@ -392,16 +392,16 @@ double total_mass(const ScalarField& q, const AdvectDomain& domain) {
   WG_CHECK_MSG(domain.base != nullptr && domain.base->rho_cell.size() == size_t(s.ny), "total_mass: base state needs rho_cell [ny]");
   WG_CHECK_MSG(domain.solid == nullptr || domain.solid->solid.size() == s.cells(), "total_mass: solid mask does not match the field");
   const uint8_t* solid = domain.solid ? domain.solid->solid.data() : nullptr;
-  double sum = 0.0;
+  CompensatedSum sum;
   for (int k = 0; k < s.nz; ++k)
     for (int j = 0; j < s.ny; ++j) {
       const double m = domain.base->rho_cell[size_t(j)] * s.cell_volume();
       for (int i = 0; i < s.nx; ++i) {
         const size_t c = s.index(i, j, k);
-        if (solid == nullptr || solid[c] == 0) sum += m * q.v[c];
+        if (solid == nullptr || solid[c] == 0) sum.add(m * q.v[c]);
       }
     }
-  return sum;
+  return sum.value();
 }
 
 }  // namespace wg::sim

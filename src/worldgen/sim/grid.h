@@ -7,12 +7,25 @@
 #pragma once
 
 #include <cstddef>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
 #include <worldgen/core/math.h>
 
 namespace wg::sim {
+
+/// @brief Neumaier's compensated sum: the water budget's totals over a million cells stay
+/// exact to a few ulps (a plain sum loses ~1e-12 relative there).
+struct CompensatedSum {
+  double sum = 0.0, c = 0.0;
+  void add(double x) {
+    const double t = sum + x;
+    c += std::fabs(sum) >= std::fabs(x) ? (sum - t) + x : (x - t) + sum;
+    sum = t;
+  }
+  double value() const { return sum + c; }
+};
 
 struct GridShape {
   int nx = 0, ny = 0, nz = 0;

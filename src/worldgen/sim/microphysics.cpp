@@ -7,15 +7,18 @@ namespace wg::sim {
 
 double total_water(const MoistState& s, const SolidMask& solid, const BaseState& base) {
   const GridShape& g = s.qv.shape;
-  double sum = 0.0;
+  CompensatedSum sum;
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
         if (solid.at(i, j, k)) continue;
         const size_t c = g.index(i, j, k);
-        sum += base.rho_cell[size_t(j)] * (s.qv.v[c] + s.qc.v[c] + s.qr.v[c]);
+        const double rho = base.rho_cell[size_t(j)];
+        sum.add(rho * s.qv.v[c]);
+        sum.add(rho * s.qc.v[c]);
+        sum.add(rho * s.qr.v[c]);
       }
-  return sum * g.cell_volume();
+  return sum.value() * g.cell_volume();
 }
 
 MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const BaseState& base, double dt,

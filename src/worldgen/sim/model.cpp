@@ -30,9 +30,13 @@ Model::~Model() = default;
 double Model::water_aloft() const { return total_water(moist, m_solid, m_base); }
 
 double Model::water_drift() const {
-  double collected = 0.0;
-  for (double p : precipitation) collected += p;
-  return std::fabs(water_aloft() + collected - m_water_in - m_water_start) / std::max(m_water_start, 1e-300);
+  CompensatedSum budget;
+  for (double p : precipitation) budget.add(p);
+  budget.add(water_aloft());
+  budget.add(-m_water_in.sum);
+  budget.add(-m_water_in.c);
+  budget.add(-m_water_start);
+  return std::fabs(budget.value()) / std::max(m_water_start, 1e-300);
 }
 
 double Model::static_energy() const {
@@ -90,7 +94,8 @@ std::string Model::save() const {
   for (const auto* f : {&moist.theta, &moist.qv, &moist.qc, &moist.qr}) put_vector(out, f->v);
   for (const auto& t : tracers) put_vector(out, t.v);
   put_vector(out, precipitation);
-  put(out, &m_water_in, sizeof m_water_in);
+  put(out, &m_water_in.sum, sizeof m_water_in.sum);
+  put(out, &m_water_in.c, sizeof m_water_in.c);
   put_vector(out, m_projection->potential());
   return out;
 }
@@ -108,7 +113,8 @@ void Model::restore(const std::string& bytes) {
   for (auto* f : {&moist.theta, &moist.qv, &moist.qc, &moist.qr}) r.get_vector(f->v);
   for (auto& t : tracers) r.get_vector(t.v);
   r.get_vector(precipitation);
-  r.get(&m_water_in, sizeof m_water_in);
+  r.get(&m_water_in.sum, sizeof m_water_in.sum);
+  r.get(&m_water_in.c, sizeof m_water_in.c);
   std::vector<double> psi;
   r.get_vector(psi, false);
   m_projection->set_potential(psi);
@@ -151,7 +157,7 @@ void Model::start() {
         m_inflow[f][size_t(side * s.ny + j)] = n > 0 ? sum / n : 0.0;
       }
   m_water_start = water_aloft();
-  m_water_in = 0.0;
+  m_water_in = {};
   m_wind0 = wind;
 }
 
@@ -208,7 +214,7 @@ StepStats Model::step(double dt) {
   st.courant = max_courant(wind, m_domain, dt / n);
   for (int sub = 0; sub < n; ++sub) {
     const std::vector<double> in = advect(af, wind, m_domain, dt / n);
-    m_water_in += in[1] + in[2] + in[3];
+    for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
   }
   st.seconds_transport = since(t0);
   t0 = Clock::now();

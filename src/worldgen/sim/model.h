@@ -65,7 +65,7 @@ class Model {
   /// @brief Σ ρ₀ (q_v + q_c + q_r) V aloft, kg.
   double water_aloft() const;
   /// @brief Net kg of water that entered through open sides so far.
-  double water_in() const { return m_water_in; }
+  double water_in() const { return m_water_in.value(); }
   double water_start() const { return m_water_start; }
   /// @brief |aloft + collected − in − start| / start.
   double water_drift() const;
@@ -93,7 +93,8 @@ class Model {
   // inflow profiles per field (θ, q_v, q_c, q_r, tracers…), per side and row
   std::vector<std::vector<double>> m_inflow;  // [field][side·ny + j]
   FaceVelocity m_wind0;                       // the initial wind: open sides' inflow
-  double m_water_in = 0, m_water_start = 0;
+  CompensatedSum m_water_in;
+  double m_water_start = 0;
 };
 
 }  // namespace wg::sim
