@@ -163,6 +163,7 @@ int main(int argc, char** argv) {
   frames_opt->excludes(duration_opt);
   simulate->add_option("--threads", sim_threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
   simulate->add_flag("--render", sopt.render, "Render every frame through the scene's camera to DIR/frame_NNNN.png");
+  simulate->add_option("--render-every", sopt.render_every, "With --render: only frames 0, N, 2N …")->check(CLI::Range(1, 1000000));
   auto* sw_opt = simulate->add_option("--width", sim_width, "With --render: image width")->check(CLI::Range(1, 16384));
   auto* sh_opt = simulate->add_option("--height", sim_height, "With --render: image height")->check(CLI::Range(1, 16384));
   auto* ss_opt = simulate->add_option("--spp", sim_spp, "With --render: samples per pixel")->check(CLI::Range(1, 65536));

@@ -40,3 +40,25 @@ def test_blender_imports_our_volume_and_mesh(tmp_path):
     centre = px[h // 3:2 * h // 3, w // 3:2 * w // 3].mean()
     corners = np.concatenate([px[:8, :8], px[:8, -8:]]).mean()
     assert centre > corners + 30, f"centre {centre:.1f} vs background {corners:.1f}"
+
+
+def test_blender_imports_a_weather_frame_and_its_rain(tmp_path):
+    from test_simulate import read_ply_points, scene_file, thin_orographic
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml",
+                       lambda d: (thin_orographic(d), d["simulation"].update(duration=3600.0, output_interval=1800.0)))
+    out = tmp_path / "out"
+    run("simulate", scene, "--out", out, check=True)
+    _, drops = read_ply_points(out / "rain_0002.ply")
+    assert len(drops) > 100
+    facts = tmp_path / "facts.json"
+    script = pathlib.Path(__file__).resolve().parents[1] / "blender" / "import_weather.py"
+    proc = subprocess.run([BLENDER, "-b", "--factory-startup", "--python", str(script), "--", str(out / "frame_0002.vdb"),
+                           str(out / "rain_0002.ply"), str(facts)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0 and facts.exists(), proc.stdout[-2000:] + proc.stderr[-2000:]
+    f = json.loads(facts.read_text())
+    assert sorted(f["grids"]) == ["density", "q_c", "q_r", "q_v", "temperature", "tracer_maritime", "velocity"]
+    assert f["grids"]["velocity"] == "VECTOR_FLOAT" and f["grids"]["density"] == "FLOAT"
+    assert f["points"] == len(drops) and f["edges"] == 0 and f["faces"] == 0
+    # Blender keeps the file's coordinates: the drops' heights as we wrote them
+    assert f["y_range"][0] == pytest.approx(float(drops[:, 1].min()), abs=1e-2)
+    assert f["y_range"][1] == pytest.approx(float(drops[:, 1].max()), abs=1e-2)

@@ -559,7 +559,7 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
     write_file_atomic(out / frame_name(fl.frame, "json"), frame_json(fl, model));
     write_state(state_path, key, fl.frame, fl.time, model);  // last: a crash before it redoes the frame
     rep.output_seconds += since(t0);
-    if (opt.render) {
+    if (opt.render && fl.frame % std::max(1, opt.render_every) == 0) {
       const auto t1 = Clock::now();
       RenderOptions ro;
       ro.image = out / frame_name(fl.frame, "png");

@@ -25,7 +25,8 @@ struct SimulateOptions {
   std::filesystem::path out_dir;
   std::optional<int> frames;          ///< overrides duration: this many frames after the initial one
   std::optional<double> duration;     ///< overrides simulation.duration, s
-  bool render = false;                ///< render every frame to DIR/frame_NNNN.png
+  bool render = false;                ///< render frames to DIR/frame_NNNN.png
+  int render_every = 1;               ///< with render: frames 0, n, 2n … only
   std::optional<int> width, height, spp;  ///< render overrides
   bool restart = false;               ///< ignore a saved state and start from the scene
   Progress progress;
