@@ -284,22 +284,51 @@ def test_render_writes_a_numbered_image_sequence(tmp_path):
 
 
 def test_front_over_the_dem_writes_a_georeferenced_map(tmp_path):
+    # the domain starts one 1 km cell east of the terrain's west edge
     scene = scene_file(tmp_path, ROOT / "scenes" / "front.toml",
-                       lambda d: (d["simulation"].update(duration=600.0, cell_size=1000.0), d["volume"][0].update(voxel_size=200.0)))
+                       lambda d: (d["simulation"].update(duration=600.0, cell_size=1000.0), d["simulation"]["min"].__setitem__(0, -14000.0),
+                                  d["volume"][0].update(voxel_size=200.0)))
     out = tmp_path / "out"
     run("simulate", scene, "--out", out, check=True)
     ds = gdal.Open(str(out / "precipitation.tif"))
     dem = gdal.Open(str(ROOT / "data" / "jacksboro_fault_dem.tif"))
     gt, dt = ds.GetGeoTransform(), dem.GetGeoTransform()
-    # the domain starts at the terrain's corner, so the map starts at the DEM's corner
-    assert gt[0] == pytest.approx(dt[0], abs=1e-9) and gt[3] == pytest.approx(dt[3], abs=1e-9)
-    # 1 km cells: the DEM's 30.0 km (403 texels) become 31 columns of 403/30.0 texels' width each
-    cols, rows = ds.RasterXSize, ds.RasterYSize
-    assert (cols, rows) == (30, 32)
+    # 1 km cells over the DEM's 30.0 km (403 texels): a pixel is 403 / 29.98 texels wide
     assert gt[1] == pytest.approx(dt[1] * dem.RasterXSize / 29.98, rel=2e-3)
-    assert gt[5] < 0, "north up: row 0 at the north (the scene's −z)"
+    assert gt[5] < 0 and gt[5] == pytest.approx(dt[5] * dem.RasterYSize / 31.9, rel=3e-3), "north up: row 0 at the north (−z)"
+    # the map starts one pixel east of the DEM's west edge, at its north edge
+    assert gt[0] == pytest.approx(dt[0] + gt[1], abs=1e-9) and gt[3] == pytest.approx(dt[3], abs=1e-9)
+    assert (ds.RasterXSize, ds.RasterYSize) == (29, 32)
     assert "4326" in ds.GetProjection() or "WGS 84" in ds.GetProjection()
-    assert ds.GetRasterBand(1).ReadAsArray().shape == (32, 30)
+    assert ds.GetRasterBand(1).ReadAsArray().shape == (32, 29)
+
+
+def test_an_air_mass_given_by_potential_temperature(tmp_path):
+    # θ = 300 K at the floor, where p = p₀ (π = 1): T = 300 K there, falling 6.5 K/km
+    text = """
+[simulation]
+min = [0.0, 0.0, 0.0]
+max = [4000.0, 2000.0, 1000.0]
+cell_size = 250.0
+duration = 60.0
+output_interval = 60.0
+surface_pressure = 100000.0
+temperature = 290.0
+[[volume]]
+name = "mass"
+kind = "air_mass"
+min = [0.0, 0.0, 0.0]
+max = [4000.0, 2000.0, 1000.0]
+potential_temperature = 300.0
+lapse_rate = 6.5
+relative_humidity = 0.2
+"""
+    scene = scene_file(tmp_path, text)
+    run("simulate", scene, "--out", tmp_path / "out", check=True)
+    T = dense(tmp_path / "out" / "frame_0000.vdb", "temperature", (16, 8, 4))
+    for j in (0, 3, 7):
+        y = (j + 0.5) * 250.0
+        assert T[5, j, 2] == pytest.approx(300.0 - 6.5e-3 * y, abs=0.02), f"row {j}"
 
 
 BAD = [
@@ -316,6 +345,8 @@ BAD = [
     ("air mass outside the domain", lambda d: d["volume"][1].update(min=[70000.0, 0.0, -1000.0], max=[80000.0, 100.0, 1000.0]),
      "volume[1].min"),
     ("wind too strong", lambda d: d["volume"][1].update(wind=[400.0, 0.0, 0.0]), "volume[1].wind"),
+    ("air mass colder than 100 K at its top", lambda d: d["volume"][1].update(max=[60000.0, 10000.0, 30000.0], lapse_rate=20.0),
+     "volume[1].lapse_rate"),
     ("bad constant", lambda d: d["simulation"].update(constants={"cp": -1.0}), "simulation.constants.cp"),
     ("memory budget", lambda d: (d["world"].update(memory_budget_mib=1), d["simulation"].update(cell_size=100.0)), "simulation.cell_size"),
 ]

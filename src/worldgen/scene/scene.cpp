@@ -302,12 +302,16 @@ void parse_simulation(TomlReader r, Scene& scene) {
     const double cells = std::ceil(ext[a] / d.cell_size - 1e-9);
     if (cells < 3)
       r.fail("cell_size", fmt::format("gives {} cells along {} ({} m); the domain needs at least 3 per axis", cells, "xyz"[a], ext[a]));
+    if (cells > 100000)
+      r.fail("cell_size", fmt::format("gives {:.3g} cells along {} ({} m); at most 100000 per axis", cells, "xyz"[a], ext[a]));
   }
   d.time_step = r.opt_number("time_step", 1e-3, 600.0, "s");
   d.cfl = r.number_open("cfl", d.cfl, 0.0, 2.0);
   d.max_time_step = r.number("max_time_step", d.max_time_step, 1e-3, 600.0, "s");
   d.duration = r.number_positive("duration", d.duration, 1e7, "s");
   d.output_interval = r.number_positive("output_interval", d.output_interval, 1e6, "s");
+  if (d.duration / d.output_interval > 1e6)
+    r.fail("output_interval", fmt::format("gives {:.3g} frames for duration {} s; at most 1e6 frames", d.duration / d.output_interval, d.duration));
   if (d.time_step && *d.time_step > d.output_interval)
     r.fail("time_step", fmt::format("must not exceed output_interval ({} s), got {}", d.output_interval, *d.time_step));
   d.surface_pressure = r.number("surface_pressure", d.surface_pressure, 30000.0, 120000.0, "Pa");

@@ -140,7 +140,7 @@ struct SimulationDesc {
   Box3d domain;                    ///< `min`/`max` (default: the air masses' union)
   double cell_size = 250.0;        ///< m
   std::optional<double> time_step; ///< s; absent: per frame from `cfl`
-  double cfl = 0.7;                ///< (0, 2]: Δt = cfl · cell / max |u|, at most max_time_step
+  double cfl = 0.7;                ///< (0, 2): Δt = cfl · cell / max |u|, at most max_time_step
   double max_time_step = 10.0;     ///< s
   double duration = 3600.0;        ///< s
   double output_interval = 60.0;   ///< s between frames

@@ -165,7 +165,7 @@ volume::VdbFieldParams parse_vdb(TomlReader& r, MaterialTable& mt, const fs::pat
   return p;
 }
 
-AirMassDesc parse_air_mass(TomlReader& r) {
+AirMassDesc parse_air_mass(TomlReader& r, const VolumeDesc& v) {
   AirMassDesc a;
   if (r.has("temperature") && r.has("potential_temperature"))
     r.fail("potential_temperature", "give the mass's temperature or its potential_temperature, not both");
@@ -175,6 +175,9 @@ AirMassDesc parse_air_mass(TomlReader& r) {
   a.relative_humidity = r.number("relative_humidity", a.relative_humidity, 0.0, 1.0);
   a.relative_humidity_top = r.number("relative_humidity_top", a.relative_humidity, 0.0, 1.0);
   a.wind = r.vec3("wind", a.wind, -150.0, 150.0);
+  const double top = (a.temperature ? *a.temperature : a.potential_temperature.value_or(350.0)) - a.lapse_rate * 1e-3 * v.box.extent().y;
+  if (top < 100.0)
+    r.fail("lapse_rate", fmt::format("takes the mass below 100 K at its top ({} m above its floor): {} K", v.box.extent().y, top));
   return a;
 }
 
@@ -207,7 +210,7 @@ VolumeDesc parse_volume(TomlReader& r, MaterialTable& mt, const fs::path& dir, u
   else if (v.kind == "cumulus") v.params = parse_cumulus(r, mt, v);
   else if (v.kind == "constant") v.params = parse_constant(r, mt);
   else if (v.kind == "vdb") v.params = parse_vdb(r, mt, dir, v);
-  else v.params = parse_air_mass(r);
+  else v.params = parse_air_mass(r, v);
   r.finish();
   return v;
 }

@@ -83,9 +83,8 @@ uint64_t estimate_bytes(const sim::GridShape& s, size_t tracers) {
   return uint64_t(double(s.cells()) * (8.0 * fields * 3.0 + 7.0 * 12.0 + 6.0 * 8.0 + 8.0 * 3.0 + 16.0));
 }
 
-// The scene's solid voxels on the model's grid: a cell is solid where its centre lies in an
-// occupying voxel (soil, rock, water, snow, vegetation) of a volume. Cloud volumes are not baked.
-void add_obstacles(const Scene& scene, Setup& su, const Progress& progress) {
+// The scene without its air masses and cloud volumes: what can be solid.
+Scene solid_scene(const Scene& scene) {
   Scene solids = scene;
   solids.volumes.clear();
   for (const auto& v : scene.volumes) {
@@ -94,6 +93,33 @@ void add_obstacles(const Scene& scene, Setup& su, const Progress& progress) {
     if (const auto* f = std::get_if<volume::VdbFieldParams>(&v.params); f && !model::occupies(f->type)) continue;
     solids.volumes.push_back(v);
   }
+  return solids;
+}
+
+// The precipitation map's place on the Earth: that of the first terrain made from a
+// georeferenced DEM, the terrain's box spanning the map's columns and rows.
+std::optional<io::Georeference> georeference(const std::vector<VolumeInstance>& instances, const sim::GridShape& s) {
+  for (const auto& inst : instances) {
+    const auto* td = std::get_if<TerrainDesc>(&inst.desc->params);
+    if (!td || td->heightmap.empty() || !inst.terrain) continue;
+    auto g = io::read_georeference(td->heightmap);
+    if (!g || g->width <= 0 || g->height <= 0) continue;
+    const Box3d terrain = inst.terrain->params().box;  // fit = "dem" already applied
+    // geo units per metre along the scene's x (columns) and z (rows)
+    const double sx = g->width * g->transform[1] / terrain.extent().x, sz = g->height * g->transform[5] / terrain.extent().z;
+    const double rx = g->width * g->transform[4] / terrain.extent().x, rz = g->height * g->transform[2] / terrain.extent().z;
+    const double ox = s.origin.x - terrain.lo.x, oz = s.origin.z - terrain.lo.z;
+    io::Georeference out = *g;
+    out.transform = {g->transform[0] + ox * sx + oz * rz, s.dx * sx, s.dx * rz, g->transform[3] + ox * rx + oz * sz, s.dx * rx, s.dx * sz};
+    return out;
+  }
+  return std::nullopt;
+}
+
+// The scene's solid voxels on the model's grid: a cell is solid where its centre lies in an
+// occupying voxel (soil, rock, water, snow, vegetation) of a volume. Cloud volumes are not baked.
+void add_obstacles(const Scene& scene, Setup& su, const Progress& progress) {
+  const Scene solids = solid_scene(scene);
   if (solids.volumes.empty()) return;
   su.solids = std::make_unique<World>(bake_world(solids, progress));
   const World& world = *su.solids;
@@ -111,21 +137,7 @@ void add_obstacles(const Scene& scene, Setup& su, const Progress& progress) {
             break;
           }
       }
-  // the precipitation map's place on the Earth: the first terrain made from a DEM
-  for (size_t n = 0; n < world.instances.size() && !su.geo; ++n) {
-    const auto& inst = world.instances[n];
-    const auto* td = std::get_if<TerrainDesc>(&inst.desc->params);
-    if (!td || td->heightmap.empty()) continue;
-    auto g = io::read_georeference(td->heightmap);
-    if (!g || g->width <= 0 || g->height <= 0) continue;
-    // the terrain's box spans the map's columns and rows (fit = "dem" already applied)
-    const Box3d terrain = inst.terrain->params().box;
-    const double sx = g->width * g->transform[1] / terrain.extent().x, sz = g->height * g->transform[5] / terrain.extent().z;  // geo units per m
-    const double x0 = terrain.lo.x, z0 = terrain.lo.z;
-    io::Georeference out = *g;
-    out.transform = {g->transform[0] + (s.origin.x - x0) * sx, s.dx * sx, 0.0, g->transform[3] + (s.origin.z - z0) * sz, 0.0, s.dx * sz};
-    su.geo = out;
-  }
+  su.geo = georeference(world.instances, s);
 }
 
 Setup make_setup(const Scene& scene, const Progress& progress) {
@@ -140,19 +152,22 @@ Setup make_setup(const Scene& scene, const Progress& progress) {
   for (const VolumeDesc* v : scene.insertion_order())
     if (v->kind == "air_mass") su.masses.push_back(v);
   ms.tracers = int(su.masses.size());
-  const uint64_t bytes = estimate_bytes(ms.shape, su.masses.size());
+  // the model, and the display drops of a frame (RainDrop + its PLY row + the render's sphere)
+  const uint64_t bytes = estimate_bytes(ms.shape, su.masses.size()) + uint64_t(d.max_rain_drops) * 160;
   const uint64_t budget = scene.world.memory_budget_mib * uint64_t(kMiB);
   if (bytes > budget)
     throw BudgetError(fmt::format("{}: simulation.cell_size: {} m gives {} × {} × {} cells, an estimated {:.0f} MiB for the weather "
-                                  "model, above world.memory_budget_mib = {} MiB; use larger cells or raise the budget",
+                                  "model and its display rain (simulation.max_rain_drops = {}), above world.memory_budget_mib = {} MiB; "
+                                  "use larger cells, fewer drops or raise the budget",
                                   scene.file.string(), d.cell_size, ms.shape.nx, ms.shape.ny, ms.shape.nz, double(bytes) / kMiB,
-                                  scene.world.memory_budget_mib));
+                                  d.max_rain_drops, scene.world.memory_budget_mib));
   const Profile bg{d.temperature, d.lapse_rate * 1e-3, d.surface_pressure, ms.constants};
   const double top = ms.shape.ny * ms.shape.dx;
   if (bg.T(top) < 100.0)
     throw KeyError(scene.file.string(), "simulation.lapse_rate", fmt::format("takes the background below 100 K at the top ({} m up)", top));
   ms.theta_bar = [bg](double y) { return bg.theta(y); };
   if (d.obstacles) add_obstacles(scene, su, progress);
+  else if (const Scene solids = solid_scene(scene); !solids.volumes.empty()) su.geo = georeference(instantiate(solids), su.model.shape);
   return su;
 }
 
@@ -164,6 +179,19 @@ void initial_state(const Scene& scene, const Setup& su, sim::Model& m) {
   const sim::GridShape& s = m.shape();
   const sim::BaseState& b = m.base();
   std::vector<Vec3d> wind(s.cells(), Vec3d(0.0));
+  // the base state's π at height y above the floor: (p_s / p₀)^κ at 0, linear between the
+  // cell rows' centres (a mass's floor need not be a cell centre)
+  const sim::Constants& kc = d.constants;
+  const auto exner_at = [&](double y) {
+    const double ys = std::clamp(y / s.dx - 0.5, -0.5, double(s.ny) - 1.0);
+    if (ys < 0.0) {
+      const double pis = std::pow(d.surface_pressure / kc.p0, kc.kappa);
+      return pis + (ys + 0.5) / 0.5 * (b.exner_cell[0] - pis);
+    }
+    const int j0 = std::min(int(ys), s.ny - 2 < 0 ? 0 : s.ny - 2);
+    const double f = ys - j0;
+    return s.ny == 1 ? b.exner_cell[0] : b.exner_cell[size_t(j0)] * (1.0 - f) + b.exner_cell[size_t(j0 + 1)] * f;
+  };
   for (int kk = 0; kk < s.nz; ++kk)
     for (int j = 0; j < s.ny; ++j)
       for (int i = 0; i < s.nx; ++i) {
@@ -178,10 +206,9 @@ void initial_state(const Scene& scene, const Setup& su, sim::Model& m) {
           if (!v.box.contains(p)) continue;
           const auto& a = std::get<AirMassDesc>(v.params);
           const double floor_y = v.box.lo.y;
-          const int jf = std::clamp(int(std::floor((floor_y - s.origin.y) / s.dx)), 0, s.ny - 1);
           double T0 = d.temperature - d.lapse_rate * 1e-3 * (floor_y - s.origin.y);  // neither given: the background's
           if (a.temperature) T0 = *a.temperature;
-          else if (a.potential_temperature) T0 = *a.potential_temperature * b.exner_cell[size_t(jf)];
+          else if (a.potential_temperature) T0 = *a.potential_temperature * exner_at(floor_y - s.origin.y);
           T = T0 - a.lapse_rate * 1e-3 * (p.y - floor_y);
           const double f = std::clamp((p.y - floor_y) / v.box.extent().y, 0.0, 1.0);
           rh = a.relative_humidity + f * (a.relative_humidity_top - a.relative_humidity);
@@ -189,8 +216,12 @@ void initial_state(const Scene& scene, const Setup& su, sim::Model& m) {
           m.tracers[t].v[c] = 1.0;
           break;
         }
-        if (T < 100.0)
-          throw KeyError(scene.file.string(), "simulation", fmt::format("the initial air at y = {} m is {} K: check the lapse rates", p.y, T));
+        if (T < 100.0) {
+          std::string key = "simulation.lapse_rate";
+          for (size_t t = 0; t < su.masses.size(); ++t)
+            if (m.tracers[t].v[c] > 0) key = su.masses[t]->key + ".lapse_rate";
+          throw KeyError(scene.file.string(), key, fmt::format("takes the air at y = {} m to {:.1f} K (below 100 K)", p.y, T));
+        }
         m.moist.theta.v[c] = T / pi;
         m.moist.qv.v[c] = rh * sim::saturation_mixing_ratio(T, pres);
         wind[c] = w;
@@ -356,7 +387,7 @@ void write_precipitation(const fs::path& dir, const Scene& scene, const sim::Mod
 struct FrameLog {
   int frame = 0, steps = 0, iterations_max = 0;
   double time = 0, dt = 0, iterations_mean = 0, max_wind = 0, courant = 0, max_divergence = 0;
-  int advect_substeps = 0, sediment_substeps = 0;
+  int advect_substeps = 0, sediment_substeps = 0, unconverged = 0;
   double condensed = 0, rain_formed = 0, evaporated = 0, precipitated = 0;
   size_t rain_drops = 0;
 };
@@ -380,19 +411,28 @@ std::string frame_json(const FrameLog& f, const sim::Model& m) {
       "  \"water\": {{\"start_kg\": {:.17g}, \"vapour_kg\": {:.17g}, \"cloud_kg\": {:.17g}, \"rain_aloft_kg\": {:.17g}, "
       "\"collected_kg\": {:.17g}, \"net_inflow_kg\": {:.17g}, \"relative_drift\": {:.3e}}},\n"
       "  \"energy_J\": {:.17g},\n  \"max_wind\": {:.6g},\n  \"courant\": {:.4f},\n  \"max_divergence\": {:.3e},\n"
-      "  \"solver_iterations\": {{\"max\": {}, \"mean\": {:.1f}}},\n  \"advect_substeps\": {},\n  \"sediment_substeps\": {},\n"
+      "  \"solver_iterations\": {{\"max\": {}, \"mean\": {:.1f}, \"unconverged_steps\": {}}},\n  \"advect_substeps\": {},\n  \"sediment_substeps\": {},\n"
       "  \"frame_kg\": {{\"condensed\": {:.9g}, \"rain_formed\": {:.9g}, \"evaporated\": {:.9g}, \"precipitated\": {:.9g}}},\n"
       "  \"rain_drops\": {}\n}}\n",
       f.frame, f.time, f.steps, f.dt, m.water_start(), vapour, cloud, rain, collected, m.water_in(), m.water_drift(), m.static_energy(),
-      f.max_wind, f.courant, f.max_divergence, f.iterations_max, f.iterations_mean, f.advect_substeps, f.sediment_substeps, f.condensed,
+      f.max_wind, f.courant, f.max_divergence, f.iterations_max, f.iterations_mean, f.unconverged, f.advect_substeps, f.sediment_substeps, f.condensed,
       f.rain_formed, f.evaporated, f.precipitated, f.rain_drops);
 }
 
 // ---- the state file ----------------------------------------------------------------------
 
 uint64_t run_key(const Scene& scene) {
-  // the scene's text decides every setting; the binary's model version too
-  return fnv1a(scene.text, fnv1a("worldgen simulate state 1"));
+  // the scene's text decides every setting, its input files (height maps, .vdb) the obstacles
+  uint64_t h = fnv1a(scene.text, fnv1a("worldgen simulate state 1"));
+  for (const auto& v : scene.volumes) {
+    fs::path input;
+    if (const auto* t = std::get_if<TerrainDesc>(&v.params)) input = t->heightmap;
+    if (const auto* f = std::get_if<volume::VdbFieldParams>(&v.params)) input = f->file;
+    if (input.empty()) continue;
+    std::ifstream in(input, std::ios::binary);
+    h = fnv1a(std::string((std::istreambuf_iterator<char>(in)), {}), h);
+  }
+  return h;
 }
 
 void write_state(const fs::path& path, uint64_t key, int frame, double time, const sim::Model& m) {
@@ -557,7 +597,6 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
     write_rain_ply(out / frame_name(fl.frame, "ply", "rain_"), drops);
     write_precipitation(out, scene, model, su, fl.frame, fl.time);
     write_file_atomic(out / frame_name(fl.frame, "json"), frame_json(fl, model));
-    write_state(state_path, key, fl.frame, fl.time, model);  // last: a crash before it redoes the frame
     rep.output_seconds += since(t0);
     if (opt.render && fl.frame % std::max(1, opt.render_every) == 0) {
       const auto t1 = Clock::now();
@@ -567,9 +606,13 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
       ro.checkpoint_seconds = 0.0;
       ro.progress.cancelled = opt.progress.cancelled;
       const Scene fs_scene = frame_scene(scene, out / frame_name(fl.frame, "vdb"), drops, rep.cell_size);
-      render(fs_scene, ro);
+      const RenderReport rr = render(fs_scene, ro);
+      if (rr.stats.interrupted) throw Cancelled();  // no state: a rerun redoes this frame, image included
       rep.render_seconds += since(t1);
     }
+    const auto t2 = Clock::now();
+    write_state(state_path, key, fl.frame, fl.time, model);  // last: a stop before it redoes the frame
+    rep.output_seconds += since(t2);
   };
   if (frame == 0 && !rep.resumed) {
     FrameLog fl;
@@ -599,6 +642,7 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
       if (opt.progress.should_stop()) throw Cancelled();
       const sim::StepStats st = model.step(dt);
       ++fl.steps;
+      if (!st.projection_converged) ++fl.unconverged;
       iters += st.projection_iterations;
       fl.iterations_max = std::max(fl.iterations_max, st.projection_iterations);
       fl.max_wind = std::max(fl.max_wind, st.max_wind);
@@ -618,6 +662,9 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
     }
     rep.step_seconds += since(t0);
     rep.steps += fl.steps;
+    if (fl.unconverged)
+      log(fmt::format("warning: frame {}: the pressure solver stopped at its iteration limit in {} of {} steps (max divergence {:.1e} m/s)", f,
+                      fl.unconverged, fl.steps, fl.max_divergence));
     fl.iterations_mean = iters / fl.steps;
     time = f * d.output_interval;
     fl.time = time;

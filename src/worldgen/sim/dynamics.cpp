@@ -117,6 +117,15 @@ struct Lattices {
 
 Vec3d sample_velocity(const FaceVelocity& u, Lateral lateral, const Vec3d& p) { return Lattices(u, lateral).at(u.shape, p); }
 
+struct VelocitySampler::Impl {
+  const FaceVelocity& u;
+  Lattices lattices;
+};
+
+VelocitySampler::VelocitySampler(const FaceVelocity& u, Lateral lateral) : m(new Impl{u, Lattices(u, lateral)}) {}
+VelocitySampler::~VelocitySampler() = default;
+Vec3d VelocitySampler::operator()(const Vec3d& p) const { return m->lattices.at(m->u.shape, p); }
+
 void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
   const GridShape& s = u.shape;
   const Lattices L(u, lateral);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include <worldgen/sim/grid.h>
@@ -22,6 +23,18 @@ BaseState hydrostatic_base(const GridShape& s, const std::function<double(double
 /// @brief The wind at world point p from the face lattices (trilinear per component; walls
 /// and open boundaries clamp, periodic axes wrap).
 Vec3d sample_velocity(const FaceVelocity& u, Lateral lateral, const Vec3d& p);
+
+/// @brief The same for many points: the face lattices are set up once.
+class VelocitySampler {
+ public:
+  VelocitySampler(const FaceVelocity& u, Lateral lateral);
+  ~VelocitySampler();
+  Vec3d operator()(const Vec3d& p) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m;
+};
 
 /// @brief u ← u advected by itself over dt (semi-Lagrangian, midpoint back-trace), in place.
 void advect_velocity(FaceVelocity& u, Lateral lateral, double dt);

@@ -197,6 +197,7 @@ StepStats Model::step(double dt) {
   st.seconds_projection = since(t0);
   t0 = Clock::now();
   st.projection_iterations = ps.iterations;
+  st.projection_converged = ps.converged;
   st.max_divergence = ps.max_divergence;
   for (auto* f : {&wind.u, &wind.v, &wind.w})
     for (double x : *f) st.max_wind = std::max(st.max_wind, std::fabs(x));

@@ -34,6 +34,7 @@ struct ModelSetup {
 
 struct StepStats {
   int projection_iterations = 0;
+  bool projection_converged = true;
   double max_divergence = 0;
   int advect_substeps = 0, sediment_substeps = 0;
   double max_wind = 0, courant = 0;

@@ -236,5 +236,58 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
               w_max, worst, drift);
 }
 
+
+// A run saved after 10 steps and restored into a fresh model from the same setup continues
+// exactly as the uninterrupted run (the resumable `worldgen simulate` rests on it).
+TEST(Model, SavedStateContinuesBitForBit) {
+  ModelSetup set;
+  set.shape = {24, 16, 6, 100.0, Vec3d(0.0)};
+  set.lateral = Lateral::Open;
+  set.tracers = 1;
+  const auto init = [&](Model& m) {
+    const GridShape& s = m.shape();
+    for (int k = 0; k < s.nz; ++k)
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) {
+          const double T = m.moist.theta.at(i, j, k) * m.base().exner_cell[size_t(j)];
+          const bool core = std::hypot(i - 8.0, j - 4.0) < 3.0;
+          m.moist.qv.at(i, j, k) = (core ? 1.02 : 0.9) * saturation_mixing_ratio(T, m.base().p_cell[size_t(j)]);
+          if (core) m.moist.theta.at(i, j, k) += 2.0, m.tracers[0].at(i, j, k) = 1.0;
+        }
+    for (double& u : m.wind.u) u = 6.0;
+    m.start();
+  };
+  const auto state = [](const Model& m) {
+    std::vector<double> all;
+    for (const auto* f : {&m.moist.theta.v, &m.moist.qv.v, &m.moist.qc.v, &m.moist.qr.v, &m.tracers[0].v, &m.wind.u, &m.wind.v, &m.wind.w,
+                          &m.precipitation})
+      all.insert(all.end(), f->begin(), f->end());
+    all.push_back(m.water_in());
+    return all;
+  };
+  Model whole(set);
+  init(whole);
+  for (int step = 0; step < 20; ++step) whole.step(4.0);
+
+  Model first(set);
+  init(first);
+  for (int step = 0; step < 10; ++step) first.step(4.0);
+  const std::string saved = first.save();
+  Model resumed(set);
+  init(resumed);
+  resumed.restore(saved);
+  for (int step = 0; step < 10; ++step) resumed.step(4.0);
+  const std::vector<double> a = state(whole), b = state(resumed);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+  EXPECT_GT(whole.water_in(), 0.0) << "air came in through the open side";
+  // a state of another grid is refused
+  ModelSetup other = set;
+  other.shape.nx = 20;
+  Model wrong(other);
+  EXPECT_THROW(wrong.restore(saved), std::invalid_argument);
+  EXPECT_THROW(resumed.restore(saved.substr(0, saved.size() / 2)), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace wg::sim

@@ -78,7 +78,6 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
         if (m->fluid(i, j, k)) m->row[shape.index(i, j, k)] = m->n++;
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(size_t(m->n) * 7);
-  bool open_face = false;
   const FaceVelocity* none = nullptr;  // the matrix needs the faces, not their velocities
   for (int k = 0; k < shape.nz; ++k)
     for (int j = 0; j < shape.ny; ++j)
@@ -88,7 +87,7 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
         double diag = 0.0;
         m->faces(i, j, k, none, [&](int64_t nb, double rho, const double*, double, bool outside) {
           if (outside) {
-            open_face = true;  // ∂ψ/∂n = 0: the open face's flow is given (inflow, or outflow from inside)
+            // ∂ψ/∂n = 0: the open face's flow is given (inflow, or outflow from inside)
           } else {
             diag += rho;
             const int64_t c = m->row[size_t(nb)];
@@ -98,7 +97,6 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
         });
         t.emplace_back(r, r, diag);
       }
-  (void)open_face;
   m->singular = true;  // walls and open faces alike fix the flux: ψ is defined up to a constant
   m->A.resize(m->n, m->n);
   m->A.setFromTriplets(t.begin(), t.end());
@@ -217,8 +215,9 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
   ProjectionStats st;
   st.iterations = int(m->cg.iterations());
   st.residual = m->cg.error();
-  // u_f ← u_f − (ψ_+ − ψ_−), ψ = 0 outside open boundaries; each face once (from its − cell,
-  // or from its + cell where the − side is outside)
+  st.converged = m->cg.info() == Eigen::Success;
+  // u_f ← u_f − (ψ_+ − ψ_−) on every inner face, once (from its − cell); open faces keep
+  // their (balanced) flow
   const auto psi_at = [&](int64_t cell) { return cell < 0 ? 0.0 : m->psi[m->row[size_t(cell)]]; };
   for (int k = 0; k < s.nz; ++k)
     for (int j = 0; j < s.ny; ++j)

@@ -22,6 +22,7 @@ struct ProjectionStats {
   int iterations = 0;
   double residual = 0;        ///< the solver's relative residual
   double max_divergence = 0;  ///< after: max over fluid cells of |Σ_f ±ρ₀_f u_f| / ρ₀ (m/s)
+  bool converged = true;      ///< false: the solver stopped at its iteration limit above the tolerance
 };
 
 class PressureProjection {
@@ -35,8 +36,9 @@ class PressureProjection {
   double max_divergence(const FaceVelocity& u) const;
   /// @brief Sets to 0 the velocities of walls and faces touching a solid cell.
   void apply_walls(FaceVelocity& u) const;
-  /// @brief Open sides: scales the outflow through the open faces (or shifts every open face,
-  /// where nothing flows out) so that the net mass flux through them is zero, which the
+  /// @brief Open sides: scales the outflow through the open faces (or, where too little
+  /// flows out for that, shifts every open face, inflow included) so that the net mass flux
+  /// through them is zero, which the
   /// Neumann problem needs. project() calls it first.
   void balance_open_faces(FaceVelocity& u) const;
   /// @brief The last solve's ψ (the next solve's warm start), one value per fluid cell; a

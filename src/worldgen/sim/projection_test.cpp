@@ -129,5 +129,36 @@ TEST(Projection, ADivergenceFreeWindIsLeftAsItWas) {
   for (size_t n = 0; n < u.v.size(); ++n) EXPECT_NEAR(u.v[n], before.v[n], 1e-9);
 }
 
+
+// Open sides: the Neumann problem needs as much air to leave as enters. The balance scales
+// the outflow faces only (inflow kept as given) so that Σ ±ρ₀ u over the open faces is 0,
+// and the projection then leaves every open face as balanced.
+TEST(Projection, OpenFacesBalancedByScalingTheOutflow) {
+  const GridShape s = shape(10, 6, 8);
+  const BaseState b = anelastic(s);
+  PressureProjection p(s, SolidMask(s), Lateral::Open, b);
+  FaceVelocity u(s);
+  randomise(u, 7);
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j) u.u[u.iu(0, j, k)] = 4.0, u.u[u.iu(s.nx, j, k)] = 1.0;  // 4 in, 1 out on x
+  for (int j = 0; j < s.ny; ++j)
+    for (int i = 0; i < s.nx; ++i) u.w[u.iw(i, j, 0)] = 0.5, u.w[u.iw(i, j, s.nz)] = 2.0;   // 0.5 in, 2 out on z
+  // by hand: inflow 4·A_x + 0.5·A_z, outflow 1·A_x + 2·A_z per ρ-weighted face area, so the
+  // outflow faces scale by (4 A_x + 0.5 A_z) / (A_x + 2 A_z)
+  double ax = 0, az = 0;
+  for (int j = 0; j < s.ny; ++j) ax += b.rho_cell[size_t(j)] * s.nz, az += b.rho_cell[size_t(j)] * s.nx;
+  const double scale = (4.0 * ax + 0.5 * az) / (ax + 2.0 * az);
+  FaceVelocity balanced = u;
+  p.balance_open_faces(balanced);
+  EXPECT_DOUBLE_EQ(balanced.u[u.iu(0, 2, 3)], 4.0);
+  EXPECT_DOUBLE_EQ(balanced.w[u.iw(3, 2, 0)], 0.5);
+  EXPECT_NEAR(balanced.u[u.iu(s.nx, 2, 3)], 1.0 * scale, 1e-12);
+  EXPECT_NEAR(balanced.w[u.iw(3, 2, s.nz)], 2.0 * scale, 1e-12);
+  const ProjectionStats st = p.project(u);
+  EXPECT_LT(st.max_divergence, 1e-8);
+  EXPECT_NEAR(u.u[u.iu(s.nx, 2, 3)], 1.0 * scale, 1e-12) << "the projection leaves open faces as balanced";
+  EXPECT_DOUBLE_EQ(u.u[u.iu(0, 2, 3)], 4.0);
+}
+
 }  // namespace
 }  // namespace wg::sim

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include <worldgen/core/rng.h>
 #include <worldgen/sim/dynamics.h>
@@ -14,6 +15,7 @@ std::vector<RainDrop> rain_particles(const MoistState& s, const SolidMask& solid
   const GridShape& g = s.qr.shape;
   const double V = g.cell_volume(), rho_s = base.rho_cell[0];
   std::vector<RainDrop> out;
+  const std::unique_ptr<VelocitySampler> sampler = wind ? std::make_unique<VelocitySampler>(*wind, lateral) : nullptr;
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
@@ -34,7 +36,9 @@ std::vector<RainDrop> rain_particles(const MoistState& s, const SolidMask& solid
           RainDrop drop;
           drop.position = g.origin + Vec3d(i + rng.next_double(), j + rng.next_double(), k + rng.next_double()) * g.dx;
           drop.diameter_mm = -std::log(1.0 - rng.next_double()) / lambda;  // exponential in D
-          drop.velocity = (wind ? sample_velocity(*wind, lateral, drop.position) : Vec3d(0.0)) - Vec3d(0.0, drop_fall_speed(drop.diameter_mm), 0.0);
+          // v(D) fits drops above 0.11 mm; the smallest (drizzle) just drift with the air
+          const double fall = std::max(drop_fall_speed(drop.diameter_mm), 0.0);
+          drop.velocity = (sampler ? (*sampler)(drop.position) : Vec3d(0.0)) - Vec3d(0.0, fall, 0.0);
           out.push_back(drop);
         }
       }
