@@ -1,8 +1,8 @@
 """Remakes the README's weather contact sheets: runs `worldgen simulate --render` on
 scenes/front.toml and scenes/orographic.toml into out/readme-<scene>/, then writes
 docs/images/<scene>_sheet.png (four frames side by side) and docs/images/<scene>_rain.png
-(the precipitation map, mm, on a white-to-blue scale with the largest value in the file's
-description). About 15 minutes on 2 cores. Needs scripts/build.sh done."""
+(the precipitation map, mm, white at 0 to blue at its largest value, on a square-root scale).
+About 15 minutes on 2 cores; name scenes as arguments to remake only those. Needs scripts/build.sh done."""
 import os
 import pathlib
 import subprocess
@@ -22,8 +22,11 @@ def write_png(path, rgb):
 
 
 def main():
+    import sys
     images = ROOT / "docs" / "images"
     for name, every in RUNS.items():
+        if len(sys.argv) > 1 and name not in sys.argv[1:]:
+            continue
         out = ROOT / "out" / f"readme-{name}"
         subprocess.run([str(WORLDGEN), "simulate", str(ROOT / "scenes" / f"{name}.toml"), "--out", str(out), "--restart", "--render",
                         "--render-every", str(every), "--width", "320", "--height", "180", "--spp", "64"], check=True)

@@ -40,7 +40,7 @@ wg_library(render
 wg_library(sim
   SOURCES sim/thermo.cpp sim/projection.cpp sim/microphysics.cpp sim/dynamics.cpp sim/advect.cpp sim/model.cpp sim/rain_particles.cpp
   PUBLIC wg_core
-  PRIVATE TBB::tbb Eigen3::Eigen)
+  PRIVATE TBB::tbb hypre::hypre)
 wg_library(scene
   SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render_job.cpp scene/simulate.cpp
   PUBLIC wg_render wg_sim wg_volume wg_model wg_core tomlplusplus::tomlplusplus

@@ -1,14 +1,46 @@
 #include <worldgen/sim/projection.h>
 
-#include <stdexcept>
-
-#include <Eigen/IterativeLinearSolvers>
-#include <Eigen/SparseCore>
-
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <mutex>
+#include <stdexcept>
+#include <tuple>
+#include <utility>
+
+#define OMPI_SKIP_MPICXX 1  // the C interface only
+#include <HYPRE_struct_ls.h>
+#include <mpi.h>
+#include <omp.h>
 
 namespace wg::sim {
+
+namespace {
+
+// HYPRE runs on MPI: one process, one rank (MPI's singleton start, no launcher needed), and
+// one OpenMP thread, so that its sums come in one order whatever the machine.
+void ensure_hypre() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    int up = 0;
+    MPI_Initialized(&up);
+    if (!up) {
+      MPI_Init(nullptr, nullptr);
+      std::atexit([] {
+        int done = 0;
+        MPI_Finalized(&done);
+        if (!done) MPI_Finalize();
+      });
+    }
+    omp_set_num_threads(1);
+    HYPRE_Init();
+  });
+}
+
+// stencil entries: the cell, then its −x, +x, −y, +y, −z, +z neighbours
+constexpr int kStencil[7][3] = {{0, 0, 0}, {-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+
+}  // namespace
 
 struct PressureProjection::Impl {
   GridShape s;
@@ -18,9 +50,67 @@ struct PressureProjection::Impl {
   std::vector<int64_t> row;  // per cell: its unknown, −1 in solids
   int64_t n = 0;
   bool singular = false;     // ψ defined up to a constant (every boundary fixes its flux)
-  Eigen::SparseMatrix<double> A;
-  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper, Eigen::DiagonalPreconditioner<double>> cg;
-  Eigen::VectorXd psi;
+  double tolerance = 1e-10;
+  std::vector<double> psi;   // per unknown (fluid cell)
+  std::vector<int> component;          // per unknown: its connected body of air
+  std::vector<int64_t> component_size;
+  HYPRE_StructGrid grid = nullptr;
+  HYPRE_StructStencil stencil = nullptr;
+  HYPRE_StructMatrix A = nullptr;
+  HYPRE_StructVector b = nullptr, x = nullptr;
+  int lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+
+  ~Impl() {
+    release_solvers();
+    if (x) HYPRE_StructVectorDestroy(x);
+    if (b) HYPRE_StructVectorDestroy(b);
+    if (A) HYPRE_StructMatrixDestroy(A);
+    if (stencil) HYPRE_StructStencilDestroy(stencil);
+    if (grid) HYPRE_StructGridDestroy(grid);
+  }
+
+  // PCG on A x = b from x's current value: multigrid-preconditioned (PFMG), or, where that
+  // does not converge, diagonally scaled. The solvers and the multigrid hierarchy are set up
+  // once (the matrix never changes) and reused by every step.
+  HYPRE_StructSolver pcg[2] = {nullptr, nullptr}, pfmg = nullptr;
+
+  void release_solvers() {
+    for (auto& p : pcg)
+      if (p) HYPRE_StructPCGDestroy(p), p = nullptr;
+    if (pfmg) HYPRE_StructPFMGDestroy(pfmg), pfmg = nullptr;
+  }
+
+  std::pair<int, double> solve(bool multigrid) {
+    HYPRE_StructSolver& solver = pcg[multigrid ? 0 : 1];
+    if (!solver) {
+      HYPRE_StructPCGCreate(MPI_COMM_WORLD, &solver);
+      HYPRE_StructPCGSetTol(solver, tolerance);
+      HYPRE_StructPCGSetMaxIter(solver, multigrid ? 200 : 20000);
+      HYPRE_StructPCGSetTwoNorm(solver, 1);
+      HYPRE_StructPCGSetRelChange(solver, 0);
+      if (multigrid) {
+        HYPRE_StructPFMGCreate(MPI_COMM_WORLD, &pfmg);
+        HYPRE_StructPFMGSetMaxIter(pfmg, 1);
+        HYPRE_StructPFMGSetTol(pfmg, 0.0);
+        HYPRE_StructPFMGSetZeroGuess(pfmg);
+        HYPRE_StructPFMGSetRAPType(pfmg, 0);     // Galerkin coarse operators: solids and open faces stay right on every level
+        HYPRE_StructPFMGSetRelaxType(pfmg, 1);   // weighted Jacobi (red-black Gauss–Seidel breaks down beside large solids)
+        HYPRE_StructPFMGSetNumPreRelax(pfmg, 1);
+        HYPRE_StructPFMGSetNumPostRelax(pfmg, 1);
+        HYPRE_StructPCGSetPrecond(solver, HYPRE_StructPFMGSolve, HYPRE_StructPFMGSetup, pfmg);
+      } else {
+        HYPRE_StructPCGSetPrecond(solver, HYPRE_StructDiagScale, HYPRE_StructDiagScaleSetup, nullptr);
+      }
+      HYPRE_StructPCGSetup(solver, A, b, x);
+    }
+    HYPRE_StructPCGSolve(solver, A, b, x);
+    HYPRE_Int it = 0;
+    double res = 0.0;
+    HYPRE_StructPCGGetNumIterations(solver, &it);
+    HYPRE_StructPCGGetFinalRelativeResidualNorm(solver, &res);
+    HYPRE_ClearAllErrors();  // a solve that stopped at its limit flags an error; the caller reads the residual
+    return {int(it), res};
+  }
 
   bool fluid(int i, int j, int k) const { return !solid.at(i, j, k); }
 
@@ -76,46 +166,101 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
     for (int j = 0; j < shape.ny; ++j)
       for (int i = 0; i < shape.nx; ++i)
         if (m->fluid(i, j, k)) m->row[shape.index(i, j, k)] = m->n++;
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(size_t(m->n) * 7);
-  const FaceVelocity* none = nullptr;  // the matrix needs the faces, not their velocities
-  for (int k = 0; k < shape.nz; ++k)
-    for (int j = 0; j < shape.ny; ++j)
-      for (int i = 0; i < shape.nx; ++i) {
-        const int64_t r = m->row[shape.index(i, j, k)];
-        if (r < 0) continue;
-        double diag = 0.0;
-        m->faces(i, j, k, none, [&](int64_t nb, double rho, const double*, double, bool outside) {
-          if (outside) {
-            // ∂ψ/∂n = 0: the open face's flow is given (inflow, or outflow from inside)
-          } else {
-            diag += rho;
-            const int64_t c = m->row[size_t(nb)];
-            if (c != r) t.emplace_back(r, c, -rho);
-            else diag -= rho;  // a one-cell periodic axis: the face connects the cell to itself
-          }
-        });
-        t.emplace_back(r, r, diag);
-      }
+  m->tolerance = tolerance;
   m->singular = true;  // walls and open faces alike fix the flux: ψ is defined up to a constant
-  m->A.resize(m->n, m->n);
-  m->A.setFromTriplets(t.begin(), t.end());
-  // a closed system is singular (constants): pin the first unknown's level by a tiny shift
-  // of its diagonal, which changes ψ by a constant only (the velocities not at all)
-  if (m->singular && m->n > 0) m->A.coeffRef(0, 0) += 1e-12 * m->A.coeff(0, 0) + 1e-300;
-  m->cg.setTolerance(tolerance);
-  m->cg.setMaxIterations(10000);
-  m->cg.compute(m->A);
-  m->psi = Eigen::VectorXd::Zero(m->n);
+  m->psi.assign(size_t(m->n), 0.0);
+  ensure_hypre();
+  const GridShape& g = shape;
+  m->hi[0] = g.nx - 1, m->hi[1] = g.ny - 1, m->hi[2] = g.nz - 1;
+  HYPRE_StructGridCreate(MPI_COMM_WORLD, 3, &m->grid);
+  HYPRE_StructGridSetExtents(m->grid, m->lo, m->hi);
+  // a one-cell periodic axis has no neighbours along it (the face joins the cell to itself)
+  const bool per = lateral == Lateral::Periodic;
+  int period[3] = {per && g.nx > 1 ? g.nx : 0, 0, per && g.nz > 1 ? g.nz : 0};
+  HYPRE_StructGridSetPeriodic(m->grid, period);
+  HYPRE_StructGridAssemble(m->grid);
+  HYPRE_StructStencilCreate(3, 7, &m->stencil);
+  for (int e = 0; e < 7; ++e) {
+    int off[3] = {kStencil[e][0], kStencil[e][1], kStencil[e][2]};
+    HYPRE_StructStencilSetElement(m->stencil, e, off);
+  }
+  HYPRE_StructMatrixCreate(MPI_COMM_WORLD, m->grid, m->stencil, &m->A);
+  HYPRE_StructMatrixInitialize(m->A);
+  // the ρ₀-weighted 7-point operator: Σ_f ρ₀_f (ψ_c − ψ_nb) over the faces with a fluid
+  // neighbour; solid cells are identity rows (ψ = 0, coupled to nothing)
+  std::vector<double> values(7 * g.cells(), 0.0);
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        double* v = &values[7 * g.index(i, j, k)];
+        if (!m->fluid(i, j, k)) {
+          v[0] = 1.0;
+          continue;
+        }
+        const auto couple = [&](int e, int ni, int nj, int nk, double rho) {
+          if (ni == i && nj == j && nk == k) return;  // a one-cell periodic axis
+          if (ni < 0 || nj < 0 || nk < 0 || !m->fluid(ni, nj, nk)) return;  // open face (∂ψ/∂n = 0), wall or solid
+          v[e] = -rho;
+          v[0] += rho;
+        };
+        const double rc = base.rho_cell[size_t(j)];
+        couple(1, m->wrap(i - 1, g.nx), j, k, rc);
+        couple(2, m->wrap(i + 1, g.nx), j, k, rc);
+        if (j > 0) couple(3, i, j - 1, k, base.rho_face[size_t(j)]);
+        if (j + 1 < g.ny) couple(4, i, j + 1, k, base.rho_face[size_t(j + 1)]);
+        couple(5, i, j, m->wrap(k - 1, g.nz), rc);
+        couple(6, i, j, m->wrap(k + 1, g.nz), rc);
+      }
+  // ψ is defined up to a constant on each connected body of air (terrain can close off a
+  // pocket): per component, the right-hand side is made consistent (Σ b = 0) and its first
+  // cell pinned — with Σ b = 0 the diagonal shift forces ψ there to 0 and changes nothing
+  // else. A cell with no fluid neighbour (only walls, solids and open faces) keeps its ψ = 0.
+  m->component.assign(size_t(m->n), -1);
+  std::vector<size_t> stack;
+  for (size_t c0 = 0; c0 < g.cells(); ++c0) {
+    const int64_t r0 = m->row[c0];
+    if (r0 < 0 || m->component[size_t(r0)] >= 0) continue;
+    const int id = int(m->component_size.size());
+    m->component_size.push_back(0);
+    double* v0 = &values[7 * c0];
+    v0[0] = v0[0] > 0 ? 2.0 * v0[0] : 1.0;
+    stack.assign(1, c0);
+    m->component[size_t(r0)] = id;
+    while (!stack.empty()) {
+      const size_t c = stack.back();
+      stack.pop_back();
+      ++m->component_size.back();
+      const int i = int(c % size_t(g.nx)), j = int(c / size_t(g.nx) % size_t(g.ny)), k = int(c / (size_t(g.nx) * size_t(g.ny)));
+      const double* v = &values[7 * c];
+      for (int e = 1; e < 7; ++e) {
+        if (v[e] == 0.0) continue;
+        int ni = i + kStencil[e][0], nj = j + kStencil[e][1], nk = k + kStencil[e][2];
+        ni = m->wrap(ni, g.nx), nk = m->wrap(nk, g.nz);
+        const size_t nc = g.index(ni, nj, nk);
+        const int64_t nr = m->row[nc];
+        if (nr >= 0 && m->component[size_t(nr)] < 0) {
+          m->component[size_t(nr)] = id;
+          stack.push_back(nc);
+        }
+      }
+    }
+  }
+  int entries[7] = {0, 1, 2, 3, 4, 5, 6};
+  HYPRE_StructMatrixSetBoxValues(m->A, m->lo, m->hi, 7, entries, values.data());
+  HYPRE_StructMatrixAssemble(m->A);
+  HYPRE_StructVectorCreate(MPI_COMM_WORLD, m->grid, &m->b);
+  HYPRE_StructVectorCreate(MPI_COMM_WORLD, m->grid, &m->x);
+  HYPRE_StructVectorInitialize(m->b);
+  HYPRE_StructVectorInitialize(m->x);
 }
 
 PressureProjection::~PressureProjection() = default;
 
-std::vector<double> PressureProjection::potential() const { return {m->psi.data(), m->psi.data() + m->psi.size()}; }
+std::vector<double> PressureProjection::potential() const { return m->psi; }
 
 void PressureProjection::set_potential(const std::vector<double>& psi) {
   if (int64_t(psi.size()) != int64_t(m->n)) throw std::invalid_argument("PressureProjection::set_potential: wrong size");
-  m->psi = Eigen::Map<const Eigen::VectorXd>(psi.data(), Eigen::Index(psi.size()));
+  m->psi = psi;
 }
 
 void PressureProjection::apply_walls(FaceVelocity& u) const {
@@ -200,31 +345,54 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
   apply_walls(u);
   balance_open_faces(u);
   const GridShape& s = m->s;
-  Eigen::VectorXd b(m->n);
+  std::vector<double> b(s.cells(), 0.0), x(s.cells(), 0.0);
+  std::vector<double> sums(m->component_size.size(), 0.0);
   for (int k = 0; k < s.nz; ++k)
     for (int j = 0; j < s.ny; ++j)
       for (int i = 0; i < s.nx; ++i) {
-        const int64_t r = m->row[s.index(i, j, k)];
+        const size_t c = s.index(i, j, k);
+        const int64_t r = m->row[c];
         if (r < 0) continue;
         double d = 0.0;
         m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool) { d += sign * rho * *slot; });
-        b[r] = -d;
+        b[c] = -d;
+        x[c] = m->psi[size_t(r)];  // the warm start
+        sums[size_t(m->component[size_t(r)])] += b[c];
       }
-  if (m->singular && m->n > 0) b.array() -= b.mean();  // consistent: the net outflow is 0 (closed, or balanced open faces)
-  m->psi = m->cg.solveWithGuess(b, m->psi);
+  // consistent per body of air: its net outflow is 0 (closed, or balanced open faces) up to
+  // round-off — or, for a pocket cut off from the open sides, exactly what it can be
+  for (size_t c = 0; c < b.size(); ++c)
+    if (const int64_t r = m->row[c]; r >= 0) {
+      const int id = m->component[size_t(r)];
+      b[c] -= sums[size_t(id)] / double(m->component_size[size_t(id)]);
+    }
+  HYPRE_StructVectorSetBoxValues(m->b, m->lo, m->hi, b.data());
+  HYPRE_StructVectorSetBoxValues(m->x, m->lo, m->hi, x.data());
+  HYPRE_StructVectorAssemble(m->b);
+  HYPRE_StructVectorAssemble(m->x);
   ProjectionStats st;
-  st.iterations = int(m->cg.iterations());
-  st.residual = m->cg.error();
-  st.converged = m->cg.info() == Eigen::Success;
+  auto [it, res] = m->solve(true);
+  st.iterations = it;
+  if (!(res <= m->tolerance)) {
+    HYPRE_StructVectorSetBoxValues(m->x, m->lo, m->hi, x.data());  // again from the warm start
+    HYPRE_StructVectorAssemble(m->x);
+    std::tie(it, res) = m->solve(false);
+    st.iterations += it;
+  }
+  st.residual = res;
+  st.converged = res <= m->tolerance;
+  HYPRE_StructVectorGetBoxValues(m->x, m->lo, m->hi, x.data());
+  for (size_t c = 0; c < x.size(); ++c)
+    if (m->row[c] >= 0) m->psi[size_t(m->row[c])] = x[c];
   // u_f ← u_f − (ψ_+ − ψ_−) on every inner face, once (from its − cell); open faces keep
   // their (balanced) flow
-  const auto psi_at = [&](int64_t cell) { return cell < 0 ? 0.0 : m->psi[m->row[size_t(cell)]]; };
+  const auto psi_at = [&](int64_t cell) { return cell < 0 ? 0.0 : m->psi[size_t(m->row[size_t(cell)])]; };
   for (int k = 0; k < s.nz; ++k)
     for (int j = 0; j < s.ny; ++j)
       for (int i = 0; i < s.nx; ++i) {
         const int64_t r = m->row[s.index(i, j, k)];
         if (r < 0) continue;
-        const double pc = m->psi[r];
+        const double pc = m->psi[size_t(r)];
         m->faces(i, j, k, &u, [&](int64_t nb, double, double* slot, double sign, bool outside) {
           if (sign > 0 && !outside) *slot -= psi_at(nb) - pc;  // each inner face from its − cell; open faces keep their flow
         });

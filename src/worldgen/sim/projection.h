@@ -7,8 +7,10 @@
 // prescribes, the outflow it extrapolates from inside), first balanced so that as much air
 // leaves as enters; periodic ones wrap. (Holding ψ = 0 outside instead lets a column of warm
 // air at an open side rise without limit, a chimney with no hydrostatic pressure around it.)
-// Solved by Eigen's Jacobi-preconditioned conjugate gradients (single-threaded, so the result
-// does not depend on the thread count), warm-started from the previous step's ψ.
+// Solved by HYPRE's conjugate gradients preconditioned by its structured-grid multigrid
+// (PFMG; diagonal scaling where that does not converge), to a relative residual of 1e-10,
+// warm-started from the previous step's ψ; one MPI rank and one thread, so that the wind does
+// not depend on the thread count (docs/decisions.md 46).
 #pragma once
 
 #include <memory>
