@@ -2,7 +2,8 @@
 scenes/front.toml and scenes/orographic.toml into out/readme-<scene>/, then writes
 docs/images/<scene>_sheet.png (four frames side by side) and docs/images/<scene>_rain.png
 (the precipitation map, mm, white at 0 to blue at its largest value, on a square-root scale).
-About 15 minutes on 2 cores; name scenes as arguments to remake only those. Needs scripts/build.sh done."""
+About 15 minutes on 2 cores; name scenes as arguments to remake only those, and pass
+--compose-only to remake the images from the frames already in out/. Needs scripts/build.sh done."""
 import os
 import pathlib
 import subprocess
@@ -21,16 +22,25 @@ def write_png(path, rgb):
     buf.write(str(path))
 
 
+def frame(path):
+    """A rendered frame at three quarters of its size (box-filtered: less noise, a lighter file)."""
+    small = oiio.ImageBufAlgo.resize(oiio.ImageBuf(str(path)), roi=oiio.ROI(0, 240, 0, 135, 0, 1, 0, 3))
+    return small.get_pixels(oiio.UINT8)[:, :, :3]
+
+
 def main():
     import sys
     images = ROOT / "docs" / "images"
+    compose_only = "--compose-only" in sys.argv
+    names = [a for a in sys.argv[1:] if not a.startswith("--")]
     for name, every in RUNS.items():
-        if len(sys.argv) > 1 and name not in sys.argv[1:]:
+        if names and name not in names:
             continue
         out = ROOT / "out" / f"readme-{name}"
-        subprocess.run([str(WORLDGEN), "simulate", str(ROOT / "scenes" / f"{name}.toml"), "--out", str(out), "--restart", "--render",
-                        "--render-every", str(every), "--width", "320", "--height", "180", "--spp", "64"], check=True)
-        frames = [oiio.ImageBuf(str(out / f"frame_{i * every:04d}.png")).get_pixels(oiio.UINT8)[:, :, :3] for i in range(4)]
+        if not compose_only:
+            subprocess.run([str(WORLDGEN), "simulate", str(ROOT / "scenes" / f"{name}.toml"), "--out", str(out), "--restart", "--render",
+                            "--render-every", str(every), "--width", "320", "--height", "180", "--spp", "64"], check=True)
+        frames = [frame(out / f"frame_{i * every:04d}.png") for i in range(4)]
         write_png(images / f"{name}_sheet.png", np.concatenate(frames, axis=1))
         mm = oiio.ImageBuf(str(out / "precipitation.exr")).get_pixels(oiio.FLOAT)[:, :, 0]
         t = np.clip(mm / max(mm.max(), 1e-9), 0, 1) ** 0.5
