@@ -25,6 +25,17 @@ namespace {
 volatile std::sig_atomic_t g_interrupted = 0;
 void on_sigint(int) { g_interrupted = 1; }
 
+// A verb's progress hooks: the bar, Ctrl-C as the cancel request, log lines between bar updates.
+template <typename Options>
+void attach(Options& opt, wg::cli::ProgressBar& bar, std::FILE* log_to) {
+  opt.progress.report = [&bar](std::string_view stage, double f) { bar.update(stage, f); };
+  opt.progress.cancelled = [] { return g_interrupted != 0; };
+  opt.log = [&bar, log_to](const std::string& line) {
+    bar.finish_line();
+    fmt::print(log_to, "{}\n", line);
+  };
+}
+
 int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::string& report, int threads, bool dry_run) {
   wg::ThreadLimit limit(threads);
   const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
@@ -44,12 +55,7 @@ int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::st
   wg::cli::ProgressBar bar;
   wg::scene::BuildOptions opt;
   opt.out_dir = out_dir;
-  opt.progress.report = [&](std::string_view stage, double f) { bar.update(stage, f); };
-  opt.progress.cancelled = [] { return g_interrupted != 0; };
-  opt.log = [&](const std::string& line) {
-    bar.finish_line();
-    fmt::print("{}\n", line);
-  };
+  attach(opt, bar, stdout);
   const auto rep = wg::scene::build(scene, opt);
   bar.finish_line();
   if (!report.empty()) wg::write_file_atomic(report, rep.to_json());
@@ -63,12 +69,7 @@ int run_render(const fs::path& scene_file, wg::scene::RenderOptions opt, const s
   wg::ThreadLimit limit(threads);
   const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
   wg::cli::ProgressBar bar;
-  opt.progress.report = [&](std::string_view stage, double f) { bar.update(stage, f); };
-  opt.progress.cancelled = [] { return g_interrupted != 0; };
-  opt.log = [&](const std::string& line) {
-    bar.finish_line();
-    fmt::print(stderr, "{}\n", line);
-  };
+  attach(opt, bar, stderr);
   const auto rep = wg::scene::render(scene, opt);
   bar.finish_line();
   if (!report.empty()) wg::write_file_atomic(report, rep.to_json());
@@ -85,12 +86,7 @@ int run_simulate(const fs::path& scene_file, wg::scene::SimulateOptions opt, con
   wg::ThreadLimit limit(threads);
   const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
   wg::cli::ProgressBar bar;
-  opt.progress.report = [&](std::string_view stage, double f) { bar.update(stage, f); };
-  opt.progress.cancelled = [] { return g_interrupted != 0; };
-  opt.log = [&](const std::string& line) {
-    bar.finish_line();
-    fmt::print(stderr, "{}\n", line);
-  };
+  attach(opt, bar, stderr);
   wg::scene::SimulateReport rep;
   try {
     rep = wg::scene::simulate(scene, opt);

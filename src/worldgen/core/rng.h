@@ -16,9 +16,9 @@ constexpr uint64_t mix64(uint64_t z) {
   return z ^ (z >> 31);
 }
 
-/// @brief FNV-1a of a tag, for naming random streams ("cumulus.blobs", a volume's name).
-constexpr uint64_t hash_tag(std::string_view s) {
-  uint64_t h = 0xcbf29ce484222325ull;
+/// @brief FNV-1a of a tag, for naming random streams ("cumulus.blobs", a volume's name);
+/// `h` continues an earlier hash (FNV-1a of a + b = hash_tag(b, hash_tag(a))).
+constexpr uint64_t hash_tag(std::string_view s, uint64_t h = 0xcbf29ce484222325ull) {
   for (char c : s) h = (h ^ uint8_t(c)) * 0x100000001b3ull;
   return h;
 }

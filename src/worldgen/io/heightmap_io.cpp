@@ -92,27 +92,6 @@ model::HeightMap read_with_gdal(const fs::path& path, GDALDataset* ds) {
 
 }  // namespace
 
-model::HeightMap read_heightmap(const fs::path& path) {
-  if (!fs::exists(path)) throw InputError(fmt::format("{}: no such file", path.string()));
-  const std::string ext = lower_ext(path);
-  if (is_image_ext(ext)) return read_with_oiio(path);
-  static const bool registered = [] {
-    GDALAllRegister();
-    CPLSetErrorHandler(CPLQuietErrorHandler);
-    return true;
-  }();
-  (void)registered;
-  std::unique_ptr<GDALDataset, GdalCloser> ds(GDALDataset::Open(path.string().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
-  if (!ds) throw InputError(fmt::format("{}: not a raster GDAL can read: {}", path.string(), CPLGetLastErrorMsg()));
-  double gt[6];
-  const bool georef = ds->GetGeoTransform(gt) == CE_None || ds->GetSpatialRef() != nullptr;
-  if ((ext == ".tif" || ext == ".tiff") && !georef) {
-    ds.reset();
-    return read_with_oiio(path);  // a plain image: integer data normalised to [0, 1]
-  }
-  return read_with_gdal(path, ds.get());
-}
-
 namespace {
 void register_gdal() {
   static const bool registered = [] {
@@ -123,6 +102,22 @@ void register_gdal() {
   (void)registered;
 }
 }  // namespace
+
+model::HeightMap read_heightmap(const fs::path& path) {
+  if (!fs::exists(path)) throw InputError(fmt::format("{}: no such file", path.string()));
+  const std::string ext = lower_ext(path);
+  if (is_image_ext(ext)) return read_with_oiio(path);
+  register_gdal();
+  std::unique_ptr<GDALDataset, GdalCloser> ds(GDALDataset::Open(path.string().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  if (!ds) throw InputError(fmt::format("{}: not a raster GDAL can read: {}", path.string(), CPLGetLastErrorMsg()));
+  double gt[6];
+  const bool georef = ds->GetGeoTransform(gt) == CE_None || ds->GetSpatialRef() != nullptr;
+  if ((ext == ".tif" || ext == ".tiff") && !georef) {
+    ds.reset();
+    return read_with_oiio(path);  // a plain image: integer data normalised to [0, 1]
+  }
+  return read_with_gdal(path, ds.get());
+}
 
 std::optional<Georeference> read_georeference(const fs::path& path) {
   if (is_image_ext(lower_ext(path))) return std::nullopt;

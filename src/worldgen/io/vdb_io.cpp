@@ -8,6 +8,7 @@
 
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
+#include <worldgen/core/rng.h>
 #include <worldgen/volume/grids_impl.h>
 
 namespace wg::io {
@@ -15,6 +16,24 @@ namespace wg::io {
 namespace fs = std::filesystem;
 
 namespace {
+
+// Writes the grids (Blosc, active masks) to a temporary beside `path`, lets `finish` touch it
+// up, then renames it over `path`.
+void write_grids(const fs::path& path, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta,
+                 void (*finish)(const fs::path&) = nullptr) {
+  AtomicFile file(path);
+  try {
+    openvdb::io::File out(file.temp_path().string());
+    out.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
+    out.write(grids, meta);
+    out.close();
+  } catch (const openvdb::Exception& e) {
+    throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), e.what()));
+  }
+  if (finish) finish(file.temp_path());
+  file.commit();
+}
+
 std::string join(const std::vector<std::string>& v, char sep) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? std::string(1, sep) : std::string()) + v[i];
@@ -33,16 +52,7 @@ void write_vdb(const fs::path& path, const volume::BakedVolume& v, const VdbFile
   for (int t = 0; t < model::kElementTypeCount; ++t) types.emplace_back(model::element_type_name(model::ElementType(t)));
   meta.insertMeta("worldgen:types", openvdb::StringMetadata(join(types, '\n')));
   for (const auto& [k, val] : info.extra) meta.insertMeta("worldgen:" + k, openvdb::StringMetadata(val));
-  AtomicFile file(path);
-  try {
-    openvdb::io::File out(file.temp_path().string());
-    out.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
-    out.write(grids, meta);
-    out.close();
-  } catch (const openvdb::Exception& e) {
-    throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), e.what()));
-  }
-  file.commit();
+  write_grids(path, grids, meta);
 }
 
 namespace {
@@ -60,11 +70,9 @@ void stamp_content_uuid(const fs::path& file) {
   if (bytes.size() < kUuidOffset + kUuidLength || bytes[kUuidOffset + 8] != '-')
     throw std::runtime_error(fmt::format("{}: unexpected OpenVDB header", file.string()));
   // FNV-1a over everything but the UUID, twice with different bases: 128 bits
-  uint64_t h[2] = {0xcbf29ce484222325ull, 0x84222325cbf29ce4ull};
-  for (size_t n = 0; n < bytes.size(); ++n) {
-    if (n >= kUuidOffset && n < kUuidOffset + kUuidLength) continue;
-    for (auto& x : h) x = (x ^ uint8_t(bytes[n])) * 0x100000001b3ull;
-  }
+  const std::string_view all(bytes), head = all.substr(0, kUuidOffset), tail = all.substr(kUuidOffset + kUuidLength);
+  uint64_t h[2];
+  for (int lane = 0; lane < 2; ++lane) h[lane] = hash_tag(tail, hash_tag(head, lane ? 0x84222325cbf29ce4ull : 0xcbf29ce484222325ull));
   const std::string hex = fmt::format("{:016x}{:016x}", h[0], h[1]);
   const std::string uuid = hex.substr(0, 8) + "-" + hex.substr(8, 4) + "-" + hex.substr(12, 4) + "-" + hex.substr(16, 4) + "-" + hex.substr(20, 12);
   std::fstream io(file, std::ios::binary | std::ios::in | std::ios::out);
@@ -115,17 +123,7 @@ void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vect
   }
   openvdb::MetaMap m;
   for (const auto& [k, v] : meta) m.insertMeta(k, openvdb::StringMetadata(v));
-  AtomicFile file(path);
-  try {
-    openvdb::io::File out(file.temp_path().string());
-    out.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
-    out.write(out_grids, m);
-    out.close();
-  } catch (const openvdb::Exception& e) {
-    throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), e.what()));
-  }
-  stamp_content_uuid(file.temp_path());
-  file.commit();
+  write_grids(path, out_grids, m, stamp_content_uuid);
 }
 
 std::string describe_vdb(const fs::path& path) {

@@ -5,6 +5,7 @@
 
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
+#include <worldgen/core/json.h>
 #include <worldgen/io/image_io.h>
 #include <worldgen/io/mesh_io.h>
 #include <worldgen/render/integrator.h>
@@ -49,7 +50,7 @@ std::string RenderReport::to_json() const {
       "  \"camera_rays\": {},\n  \"shadow_rays\": {},\n  \"secondary_rays\": {},\n  \"light_cache_rays\": {},\n"
       "  \"volume_march_seconds\": {:.3f},\n  \"geometry_seconds\": {:.3f},\n  \"scatter_events\": {},\n  \"surface_events\": {},\n"
       "  \"tracking_steps\": {},\n  \"null_collisions\": {},\n  \"majorant_tightness\": {:.4f},\n  \"majorant_segments\": {},\n  \"render_memory_bytes\": {},\n  \"exposure_ev\": {}\n}}\n",
-      scene, image, integrator, width, height, spp, spp_asked, time_limit, stats.interrupted ? "true" : "false", stats.passes, seconds,
+      json_escape(scene), json_escape(image), integrator, width, height, spp, spp_asked, time_limit, stats.interrupted ? "true" : "false", stats.passes, seconds,
       bake_seconds, setup_seconds, stats.seconds, stats.cache_seconds, rays(), rays_per_second(), stats.camera_rays, stats.shadow_rays,
       stats.secondary_rays, stats.cache_rays, stats.volume_seconds, stats.geometry_seconds, stats.scatter_events, stats.surface_events,
       stats.tracking_steps, stats.null_collisions,

@@ -29,37 +29,44 @@ std::vector<std::string> Scene::material_names() const {
   return n;
 }
 
+std::optional<MaterialDesc> builtin_material(const std::string& name) {
+  MaterialDesc m;
+  m.name = name;
+  m.builtin = true;
+  if (name == "cloud") {
+    m.color = Vec3d(1.0);
+    m.sigma_s = Vec3d(0.05);
+    m.sigma_a = Vec3d(0.0005);
+    m.phase_g = 0.85;
+  } else if (name == "water") {
+    // a smooth dielectric (Fresnel gives its reflection) around a lake's absorbing,
+    // slightly turbid medium: red absorbed first, as in real water
+    m.color = {0.02, 0.06, 0.08};
+    m.kd = 0.0;
+    m.kt = 1.0;
+    m.ior = 1.333;
+    m.sigma_a = {0.45, 0.07, 0.03};
+    m.sigma_s = Vec3d(0.02);
+  } else if (name == "ground") {
+    m.color = {0.25, 0.3, 0.18};
+  } else if (name == "rock") {
+    m.color = {0.4, 0.38, 0.35};
+  } else {
+    return std::nullopt;
+  }
+  return m;
+}
+
 int32_t MaterialTable::resolve(TomlReader& r, std::string_view key, const std::string& default_name) {
   const std::string name = r.string(key, default_name);
   for (size_t i = 0; i < scene.materials.size(); ++i)
     if (scene.materials[i].name == name) return int32_t(i);
   // the documented defaults exist without being declared
-  static const std::vector<std::string> builtins{"cloud", "water", "ground", "rock"};
-  if (name == default_name && std::find(builtins.begin(), builtins.end(), name) != builtins.end()) {
-    MaterialDesc m;
-    m.name = name;
-    m.builtin = true;
-    if (name == "cloud") {
-      m.color = Vec3d(1.0);
-      m.sigma_s = Vec3d(0.05);
-      m.sigma_a = Vec3d(0.0005);
-      m.phase_g = 0.85;
-    } else if (name == "water") {
-      // a smooth dielectric (Fresnel gives its reflection) around a lake's absorbing,
-      // slightly turbid medium: red absorbed first, as in real water
-      m.color = {0.02, 0.06, 0.08};
-      m.kd = 0.0;
-      m.kt = 1.0;
-      m.ior = 1.333;
-      m.sigma_a = {0.45, 0.07, 0.03};
-      m.sigma_s = Vec3d(0.02);
-    } else if (name == "ground") {
-      m.color = {0.25, 0.3, 0.18};
-    } else {
-      m.color = {0.4, 0.38, 0.35};
+  if (name == default_name) {
+    if (auto m = builtin_material(name)) {
+      scene.materials.push_back(*m);
+      return int32_t(scene.materials.size() - 1);
     }
-    scene.materials.push_back(m);
-    return int32_t(scene.materials.size() - 1);
   }
   std::string known;
   for (const auto& m : scene.materials) known += (known.empty() ? "" : ", ") + m.name;

@@ -2,11 +2,16 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
+#include <string>
 
 #include <worldgen/scene/scene.h>
 #include <worldgen/scene/toml_reader.h>
 
 namespace wg::scene {
+
+/// @brief The documented built-in materials (cloud, water, ground, rock), or nullopt.
+std::optional<MaterialDesc> builtin_material(const std::string& name);
 
 /// @brief Resolves material names to indices, adding the documented built-in defaults
 /// (cloud, water, ground, rock) when a volume's default names one the file lacks.

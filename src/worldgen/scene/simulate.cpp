@@ -13,12 +13,15 @@
 
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
+#include <worldgen/core/json.h>
+#include <worldgen/core/rng.h>
 #include <worldgen/io/heightmap_io.h>
 #include <worldgen/io/image_io.h>
 #include <worldgen/io/mesh_io.h>
 #include <worldgen/io/vdb_io.h>
 #include <worldgen/scene/build.h>
 #include <worldgen/scene/render_job.h>
+#include <worldgen/scene/scene_parse.h>
 #include <worldgen/sim/model.h>
 #include <worldgen/sim/rain_particles.h>
 
@@ -32,11 +35,6 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 constexpr double kMiB = 1024.0 * 1024.0;
 constexpr uint64_t kStateMagic = 0x31454154534d4757ull;  // "WGMSTAE1"
-
-uint64_t fnv1a(std::string_view s, uint64_t h = 0xcbf29ce484222325ull) {
-  for (char c : s) h = (h ^ uint8_t(c)) * 0x100000001b3ull;
-  return h;
-}
 
 /// The background's temperature profile T(y) = T₀ − Γ y over the domain's floor and the
 /// hydrostatic pressure that goes with it (closed form), giving θ̄(y) = T (p₀ / p)^κ.
@@ -188,9 +186,9 @@ void initial_state(const Scene& scene, const Setup& su, sim::Model& m) {
       const double pis = std::pow(d.surface_pressure / kc.p0, kc.kappa);
       return pis + (ys + 0.5) / 0.5 * (b.exner_cell[0] - pis);
     }
-    const int j0 = std::min(int(ys), s.ny - 2 < 0 ? 0 : s.ny - 2);
+    const int j0 = std::min(int(ys), s.ny - 2);  // ny ≥ 3 (parse_simulation)
     const double f = ys - j0;
-    return s.ny == 1 ? b.exner_cell[0] : b.exner_cell[size_t(j0)] * (1.0 - f) + b.exner_cell[size_t(j0 + 1)] * f;
+    return b.exner_cell[size_t(j0)] * (1.0 - f) + b.exner_cell[size_t(j0 + 1)] * f;
   };
   for (int kk = 0; kk < s.nz; ++kk)
     for (int j = 0; j < s.ny; ++j)
@@ -423,14 +421,14 @@ std::string frame_json(const FrameLog& f, const sim::Model& m) {
 
 uint64_t run_key(const Scene& scene) {
   // the scene's text decides every setting, its input files (height maps, .vdb) the obstacles
-  uint64_t h = fnv1a(scene.text, fnv1a("worldgen simulate state 1"));
+  uint64_t h = hash_tag(scene.text, hash_tag("worldgen simulate state 1"));
   for (const auto& v : scene.volumes) {
     fs::path input;
     if (const auto* t = std::get_if<TerrainDesc>(&v.params)) input = t->heightmap;
     if (const auto* f = std::get_if<volume::VdbFieldParams>(&v.params)) input = f->file;
     if (input.empty()) continue;
     std::ifstream in(input, std::ios::binary);
-    h = fnv1a(std::string((std::istreambuf_iterator<char>(in)), {}), h);
+    h = hash_tag(std::string((std::istreambuf_iterator<char>(in)), {}), h);
   }
   return h;
 }
@@ -491,13 +489,6 @@ Scene frame_scene(const Scene& scene, const fs::path& vdb, const std::vector<sim
     r.materials.push_back(def);
     return int32_t(r.materials.size() - 1);
   };
-  MaterialDesc cloud;
-  cloud.name = "cloud";
-  cloud.color = Vec3d(1.0);
-  cloud.sigma_s = Vec3d(0.05);
-  cloud.sigma_a = Vec3d(0.0005);
-  cloud.phase_g = 0.85;
-  cloud.builtin = true;
   VolumeDesc w;
   w.name = "weather";
   w.kind = "vdb";
@@ -508,7 +499,7 @@ Scene frame_scene(const Scene& scene, const fs::path& vdb, const std::vector<sim
   volume::VdbFieldParams p;
   p.file = vdb;
   p.grid = "density";
-  p.material = material("cloud", cloud);
+  p.material = material("cloud", *builtin_material("cloud"));
   w.params = p;
   r.volumes.push_back(w);
   if (!drops.empty()) {
@@ -542,7 +533,7 @@ std::string SimulateReport::to_json() const {
       "  \"output_seconds\": {:.3f},\n  \"render_seconds\": {:.3f},\n"
       "  \"phase_seconds\": {{\"wind\": {:.3f}, \"projection\": {:.3f}, \"transport\": {:.3f}, \"physics\": {:.3f}}},\n"
       "  \"seconds_per_simulated_minute\": {:.3f},\n  \"cell_updates_per_second\": {:.0f},\n  \"max_water_drift\": {:.3e}\n}}\n",
-      scene, out_dir, nx, ny, nz, cell_size, uint64_t(nx) * ny * nz, solid_cells, resumed ? "true" : "false", first_frame, last_frame,
+      json_escape(scene), json_escape(out_dir), nx, ny, nz, cell_size, uint64_t(nx) * ny * nz, solid_cells, resumed ? "true" : "false", first_frame, last_frame,
       steps, simulated_seconds, seconds, setup_seconds, step_seconds, output_seconds, render_seconds, seconds_wind, seconds_projection,
       seconds_transport, seconds_physics, minutes > 0 ? step_seconds / minutes : 0.0, cell_updates_per_second(), water_drift);
 }

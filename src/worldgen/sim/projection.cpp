@@ -49,7 +49,6 @@ struct PressureProjection::Impl {
   BaseState base;
   std::vector<int64_t> row;  // per cell: its unknown, −1 in solids
   int64_t n = 0;
-  bool singular = false;     // ψ defined up to a constant (every boundary fixes its flux)
   double tolerance = 1e-10;
   std::vector<double> psi;   // per unknown (fluid cell)
   std::vector<int> component;          // per unknown: its connected body of air
@@ -121,9 +120,10 @@ struct PressureProjection::Impl {
     return -1;
   }
 
-  // visits every face of fluid cell (i, j, k): f(neighbour cell index or −1 for an open
-  // outside, ρ₀ of the face, the face's velocity in u (null when u is), sign: +1 on the
-  // cell's + side, whether the neighbour is outside); U is FaceVelocity or const FaceVelocity
+  // visits every face of fluid cell (i, j, k) that is not a wall or a solid's: f(neighbour
+  // cell index or −1 for an open outside, ρ₀ of the face, the face's velocity in u (null when
+  // u is), sign: +1 on the cell's + side, whether the neighbour is outside, the face's stencil
+  // entry 1…6 = −x, +x, −y, +y, −z, +z); U is FaceVelocity or const FaceVelocity
   template <typename U, typename F>
   void faces(int i, int j, int k, U* u, F&& f) const {
     const auto at = [](auto* values, size_t slot) { return values ? values->data() + slot : nullptr; };
@@ -132,8 +132,8 @@ struct PressureProjection::Impl {
       const int fi = side ? i + 1 : i, ni = wrap(side ? i + 1 : i - 1, s.nx);
       const size_t slot = size_t((size_t(k) * size_t(s.ny) + size_t(j)) * size_t(s.nx + 1) + size_t(fi));
       const double sign = side ? 1.0 : -1.0;
-      if (ni < 0) f(int64_t(-1), base.rho_cell[size_t(j)], at(u ? &u->u : nullptr, slot), sign, true);
-      else if (fluid(ni, j, k)) f(int64_t(s.index(ni, j, k)), base.rho_cell[size_t(j)], at(u ? &u->u : nullptr, slot), sign, false);
+      if (ni < 0) f(int64_t(-1), base.rho_cell[size_t(j)], at(u ? &u->u : nullptr, slot), sign, true, 1 + side);
+      else if (fluid(ni, j, k)) f(int64_t(s.index(ni, j, k)), base.rho_cell[size_t(j)], at(u ? &u->u : nullptr, slot), sign, false, 1 + side);
     }
     // y faces: walls at the bottom and the top
     for (int side = 0; side < 2; ++side) {
@@ -141,15 +141,15 @@ struct PressureProjection::Impl {
       if (nj < 0 || nj >= s.ny || !fluid(i, nj, k)) continue;
       const int fj = side ? j + 1 : j;
       const size_t slot = (size_t(k) * size_t(s.ny + 1) + size_t(fj)) * size_t(s.nx) + size_t(i);
-      f(int64_t(s.index(i, nj, k)), base.rho_face[size_t(fj)], at(u ? &u->v : nullptr, slot), side ? 1.0 : -1.0, false);
+      f(int64_t(s.index(i, nj, k)), base.rho_face[size_t(fj)], at(u ? &u->v : nullptr, slot), side ? 1.0 : -1.0, false, 3 + side);
     }
     // z faces
     for (int side = 0; side < 2; ++side) {
       const int fk = side ? k + 1 : k, nk = wrap(side ? k + 1 : k - 1, s.nz);
       const size_t slot = (size_t(fk) * size_t(s.ny) + size_t(j)) * size_t(s.nx) + size_t(i);
       const double sign = side ? 1.0 : -1.0;
-      if (nk < 0) f(int64_t(-1), base.rho_cell[size_t(j)], at(u ? &u->w : nullptr, slot), sign, true);
-      else if (fluid(i, j, nk)) f(int64_t(s.index(i, j, nk)), base.rho_cell[size_t(j)], at(u ? &u->w : nullptr, slot), sign, false);
+      if (nk < 0) f(int64_t(-1), base.rho_cell[size_t(j)], at(u ? &u->w : nullptr, slot), sign, true, 5 + side);
+      else if (fluid(i, j, nk)) f(int64_t(s.index(i, j, nk)), base.rho_cell[size_t(j)], at(u ? &u->w : nullptr, slot), sign, false, 5 + side);
     }
   }
 };
@@ -167,7 +167,6 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
       for (int i = 0; i < shape.nx; ++i)
         if (m->fluid(i, j, k)) m->row[shape.index(i, j, k)] = m->n++;
   m->tolerance = tolerance;
-  m->singular = true;  // walls and open faces alike fix the flux: ψ is defined up to a constant
   m->psi.assign(size_t(m->n), 0.0);
   ensure_hypre();
   const GridShape& g = shape;
@@ -189,6 +188,7 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
   // the ρ₀-weighted 7-point operator: Σ_f ρ₀_f (ψ_c − ψ_nb) over the faces with a fluid
   // neighbour; solid cells are identity rows (ψ = 0, coupled to nothing)
   std::vector<double> values(7 * g.cells(), 0.0);
+  const FaceVelocity* none = nullptr;  // the matrix needs the faces, not their velocities
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
@@ -197,19 +197,12 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
           v[0] = 1.0;
           continue;
         }
-        const auto couple = [&](int e, int ni, int nj, int nk, double rho) {
-          if (ni == i && nj == j && nk == k) return;  // a one-cell periodic axis
-          if (ni < 0 || nj < 0 || nk < 0 || !m->fluid(ni, nj, nk)) return;  // open face (∂ψ/∂n = 0), wall or solid
-          v[e] = -rho;
+        const int64_t self = int64_t(g.index(i, j, k));
+        m->faces(i, j, k, none, [&](int64_t nb, double rho, const double*, double, bool outside, int entry) {
+          if (outside || nb == self) return;  // open face (∂ψ/∂n = 0), or a one-cell periodic axis's face to itself
+          v[entry] = -rho;
           v[0] += rho;
-        };
-        const double rc = base.rho_cell[size_t(j)];
-        couple(1, m->wrap(i - 1, g.nx), j, k, rc);
-        couple(2, m->wrap(i + 1, g.nx), j, k, rc);
-        if (j > 0) couple(3, i, j - 1, k, base.rho_face[size_t(j)]);
-        if (j + 1 < g.ny) couple(4, i, j + 1, k, base.rho_face[size_t(j + 1)]);
-        couple(5, i, j, m->wrap(k - 1, g.nz), rc);
-        couple(6, i, j, m->wrap(k + 1, g.nz), rc);
+        });
       }
   // ψ is defined up to a constant on each connected body of air (terrain can close off a
   // pocket): per component, the right-hand side is made consistent (Σ b = 0) and its first
@@ -231,18 +224,13 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
       stack.pop_back();
       ++m->component_size.back();
       const int i = int(c % size_t(g.nx)), j = int(c / size_t(g.nx) % size_t(g.ny)), k = int(c / (size_t(g.nx) * size_t(g.ny)));
-      const double* v = &values[7 * c];
-      for (int e = 1; e < 7; ++e) {
-        if (v[e] == 0.0) continue;
-        int ni = i + kStencil[e][0], nj = j + kStencil[e][1], nk = k + kStencil[e][2];
-        ni = m->wrap(ni, g.nx), nk = m->wrap(nk, g.nz);
-        const size_t nc = g.index(ni, nj, nk);
-        const int64_t nr = m->row[nc];
-        if (nr >= 0 && m->component[size_t(nr)] < 0) {
+      m->faces(i, j, k, none, [&](int64_t nb, double, const double*, double, bool outside, int) {
+        if (outside) return;
+        if (const int64_t nr = m->row[size_t(nb)]; m->component[size_t(nr)] < 0) {
           m->component[size_t(nr)] = id;
-          stack.push_back(nc);
+          stack.push_back(size_t(nb));
         }
-      }
+      });
     }
   }
   int entries[7] = {0, 1, 2, 3, 4, 5, 6};
@@ -302,7 +290,7 @@ double PressureProjection::max_divergence(const FaceVelocity& u) const {
       for (int i = 0; i < s.nx; ++i) {
         if (m->solid.at(i, j, k)) continue;
         double d = 0.0;
-        m->faces(i, j, k, &u, [&](int64_t, double rho, const double* slot, double sign, bool) { d += sign * rho * *slot; });
+        m->faces(i, j, k, &u, [&](int64_t, double rho, const double* slot, double sign, bool, int) { d += sign * rho * *slot; });
         worst = std::max(worst, std::fabs(d) / m->base.rho_cell[size_t(j)]);
       }
   return worst;
@@ -319,7 +307,7 @@ void PressureProjection::balance_open_faces(FaceVelocity& u) const {
         for (int i = 0; i < s.nx; ++i) {
           if (i > 0 && i < s.nx - 1 && k > 0 && k < s.nz - 1) continue;
           if (m->solid.at(i, j, k)) continue;
-          m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool outside) {
+          m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool outside, int) {
             if (outside) f(rho, slot, sign);
           });
         }
@@ -354,7 +342,7 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
         const int64_t r = m->row[c];
         if (r < 0) continue;
         double d = 0.0;
-        m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool) { d += sign * rho * *slot; });
+        m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool, int) { d += sign * rho * *slot; });
         b[c] = -d;
         x[c] = m->psi[size_t(r)];  // the warm start
         sums[size_t(m->component[size_t(r)])] += b[c];
@@ -393,7 +381,7 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
         const int64_t r = m->row[s.index(i, j, k)];
         if (r < 0) continue;
         const double pc = m->psi[size_t(r)];
-        m->faces(i, j, k, &u, [&](int64_t nb, double, double* slot, double sign, bool outside) {
+        m->faces(i, j, k, &u, [&](int64_t nb, double, double* slot, double sign, bool outside, int) {
           if (sign > 0 && !outside) *slot -= psi_at(nb) - pc;  // each inner face from its − cell; open faces keep their flow
         });
       }
