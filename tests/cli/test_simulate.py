@@ -131,8 +131,13 @@ def test_rain_lands_on_the_terrain_never_inside_it(orographic):
     assert (xyz >= lo - 1e-3).all() and (xyz <= hi + 1e-3).all()
     # the heightmap is sampled at 250 m texels and interpolated bilinearly: within 2 m of the cos²
     assert (xyz[:, 1] >= ridge_height(xyz[:, 0].astype(np.float64)) - 2.0).all(), "a drop below the ground"
-    # Marshall–Palmer sizes: mean diameter 1/λ = R^0.21 / 4.1 mm
-    assert (diameter > 0).all() and 0.3 < diameter.mean() < 2.0, "Marshall–Palmer: mean diameter 1/λ, 0.5 … 1.2 mm for 1 … 50 mm/h"
+    # Marshall–Palmer sizes: exponential in each cell with mean 1/λ = R^0.21 / 4.1 mm, which is
+    # 0.094 … 0.64 mm for rain rates of 0.01 … 100 mm/h; over many cells a mixture of
+    # exponentials, whose standard deviation is at least its mean (1 − 3/√N for sampling)
+    assert (diameter > 0).all()
+    mean = float(diameter.mean())
+    assert 0.01 ** 0.21 / 4.1 < mean < 100 ** 0.21 / 4.1, f"mean diameter {mean} mm"
+    assert diameter.std() / mean > 1.0 - 3.0 / np.sqrt(len(diameter)), "exponential sizes: std ≥ mean"
 
 
 def test_frames_hold_the_promised_grids(orographic):
@@ -336,6 +341,7 @@ BAD = [
     ("zero cell size", lambda d: d["simulation"].update(cell_size=0.0), "simulation.cell_size"),
     ("cells too big for the domain", lambda d: d["simulation"].update(cell_size=5000.0), "simulation.cell_size"),
     ("Courant number above 2", lambda d: d["simulation"].update(cfl=3.0), "simulation.cfl"),
+    ("negative pressure tolerance", lambda d: d["simulation"].update(pressure_tolerance=-1e-6), "simulation.pressure_tolerance"),
     ("unknown boundary", lambda d: d["simulation"].update(lateral="closed"), "simulation.lateral"),
     ("misspelled key", lambda d: d["simulation"].update(duraton=60.0), "simulation.duraton"),
     ("time step above the interval", lambda d: d["simulation"].update(time_step=600.0), "simulation.time_step"),

@@ -147,6 +147,7 @@ Setup make_setup(const Scene& scene, const Progress& progress) {
   ms.surface_pressure = d.surface_pressure;
   ms.constants = d.constants;
   ms.rain = d.rain;
+  ms.pressure_tolerance = d.pressure_tolerance;
   for (const VolumeDesc* v : scene.insertion_order())
     if (v->kind == "air_mass") su.masses.push_back(v);
   ms.tracers = int(su.masses.size());

@@ -19,7 +19,9 @@ Model::Model(const ModelSetup& setup)
       for (int i = 0; i < m_shape.nx; ++i) moist.theta.at(i, j, k) = m_theta_row[size_t(j)];
   for (int t = 0; t < setup.tracers; ++t) tracers.emplace_back(m_shape);
   precipitation.assign(size_t(m_shape.nx) * size_t(m_shape.nz), 0.0);
-  m_projection = std::make_unique<PressureProjection>(m_shape, m_solid, m_lateral, m_base);
+  // the divergence a solve leaves is projected again by the next step's, not accumulated
+  // (docs/decisions.md 46)
+  m_projection = std::make_unique<PressureProjection>(m_shape, m_solid, m_lateral, m_base, 1e-10, setup.pressure_tolerance);
   m_domain.base = &m_base;
   m_domain.solid = &m_solid;
   m_domain.x = m_domain.z = m_lateral;

@@ -30,6 +30,9 @@ struct ModelSetup {
   Constants constants;
   int tracers = 0;                                       ///< air-mass tracers
   bool rain = true;                                      ///< false: cloud only, no rain (reversible)
+  /// the pressure solve stops where the root-mean-square divergence left in a cell,
+  /// |Σ_f ±ρ₀_f u_f| / ρ₀, is below this (m/s), or at a relative residual of 1e-10; 0: the latter only
+  double pressure_tolerance = 1e-6;
 };
 
 struct StepStats {

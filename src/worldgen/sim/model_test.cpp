@@ -23,6 +23,9 @@ TEST(Model, RobertDryBubbleRisesAndStaysSymmetric) {
   ModelSetup set;
   set.shape = {50, 50, 1, 20.0, Vec3d(0.0)};
   set.lateral = Lateral::Periodic;
+  // solved to round-off: a residual divergence of 1e-6 m/s is not mirror-symmetric, and the
+  // shear at the bubble's edges grows it to a tenth of the perturbation in 600 s
+  set.pressure_tolerance = 0.0;
   Model m(set);
   const GridShape& s = m.shape();
   const auto perturbation = [&](int i, int j) {
@@ -107,8 +110,10 @@ TEST(Model, MassesThatNeverMeetMakeNoCloud) {
   double qc = 0;
   for (double x : m.moist.qc.v) qc = std::max(qc, x);
   EXPECT_EQ(qc, 0.0);
-  // the tracers stay where they were and sum to 1 (no source, flux form)
-  for (size_t c = 0; c < s.cells(); ++c) EXPECT_NEAR(m.tracers[0].v[c] + m.tracers[1].v[c], 1.0, 1e-9);
+  // the tracers stay where they were and sum to 1 (no source, flux form) up to what the
+  // projection's divergence bound lets through: 1e-6 m/s per cell (root mean square) for 60
+  // steps moves the sum by ~3e-7 here; a broken flux moves it by O(1)
+  for (size_t c = 0; c < s.cells(); ++c) EXPECT_NEAR(m.tracers[0].v[c] + m.tracers[1].v[c], 1.0, 1e-5);
 }
 
 }  // namespace

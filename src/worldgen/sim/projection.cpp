@@ -49,7 +49,8 @@ struct PressureProjection::Impl {
   BaseState base;
   std::vector<int64_t> row;  // per cell: its unknown, −1 in solids
   int64_t n = 0;
-  double tolerance = 1e-10;
+  double tolerance = 1e-10;  // relative: ‖r‖₂ ≤ tolerance·‖b‖₂
+  double absolute = 0.0;     // ‖r‖₂ ≤ absolute (same units as b), 0: none
   std::vector<double> psi;   // per unknown (fluid cell)
   std::vector<int> component;          // per unknown: its connected body of air
   std::vector<int64_t> component_size;
@@ -84,6 +85,7 @@ struct PressureProjection::Impl {
     if (!solver) {
       HYPRE_StructPCGCreate(MPI_COMM_WORLD, &solver);
       HYPRE_StructPCGSetTol(solver, tolerance);
+      HYPRE_StructPCGSetAbsoluteTol(solver, absolute);
       HYPRE_StructPCGSetMaxIter(solver, multigrid ? 200 : 20000);
       HYPRE_StructPCGSetTwoNorm(solver, 1);
       HYPRE_StructPCGSetRelChange(solver, 0);
@@ -110,6 +112,9 @@ struct PressureProjection::Impl {
     HYPRE_ClearAllErrors();  // a solve that stopped at its limit flags an error; the caller reads the residual
     return {int(it), res};
   }
+
+  // HYPRE's test: ‖r‖ ≤ max(tolerance·‖b‖, absolute); res is ‖r‖ / ‖b‖
+  bool met(double res, double b_norm) const { return res <= tolerance || res * b_norm <= absolute; }
 
   bool fluid(int i, int j, int k) const { return !solid.at(i, j, k); }
 
@@ -155,7 +160,7 @@ struct PressureProjection::Impl {
 };
 
 PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& solid, Lateral lateral, const BaseState& base,
-                                       double tolerance)
+                                       double tolerance, double divergence_tolerance)
     : m(std::make_unique<Impl>()) {
   m->s = shape;
   m->solid = solid;
@@ -167,6 +172,12 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
       for (int i = 0; i < shape.nx; ++i)
         if (m->fluid(i, j, k)) m->row[shape.index(i, j, k)] = m->n++;
   m->tolerance = tolerance;
+  if (divergence_tolerance > 0.0 && m->n > 0) {
+    // ‖b‖₂ of a divergence δ (m/s) in every cell at the mean density
+    double rho = 0.0;
+    for (int j = 0; j < shape.ny; ++j) rho += base.rho_cell[size_t(j)] / shape.ny;
+    m->absolute = divergence_tolerance * rho * std::sqrt(double(m->n));
+  }
   m->psi.assign(size_t(m->n), 0.0);
   ensure_hypre();
   const GridShape& g = shape;
@@ -205,9 +216,11 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
         });
       }
   // ψ is defined up to a constant on each connected body of air (terrain can close off a
-  // pocket): per component, the right-hand side is made consistent (Σ b = 0) and its first
-  // cell pinned — with Σ b = 0 the diagonal shift forces ψ there to 0 and changes nothing
-  // else. A cell with no fluid neighbour (only walls, solids and open faces) keeps its ψ = 0.
+  // pocket): per component, the right-hand side is made consistent (Σ b = 0), so that the
+  // singular system has solutions and conjugate gradients finds one (a pinned cell instead
+  // would make it nonsingular but slow the multigrid by a quarter); after each solve ψ's
+  // mean over the body is taken out. A cell with no fluid neighbour (only walls, solids and
+  // open faces) is an identity row and keeps its ψ = 0.
   m->component.assign(size_t(m->n), -1);
   std::vector<size_t> stack;
   for (size_t c0 = 0; c0 < g.cells(); ++c0) {
@@ -215,8 +228,7 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
     if (r0 < 0 || m->component[size_t(r0)] >= 0) continue;
     const int id = int(m->component_size.size());
     m->component_size.push_back(0);
-    double* v0 = &values[7 * c0];
-    v0[0] = v0[0] > 0 ? 2.0 * v0[0] : 1.0;
+    if (double& d0 = values[7 * c0]; d0 == 0.0) d0 = 1.0;
     stack.assign(1, c0);
     m->component[size_t(r0)] = id;
     while (!stack.empty()) {
@@ -354,6 +366,9 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
       const int id = m->component[size_t(r)];
       b[c] -= sums[size_t(id)] / double(m->component_size[size_t(id)]);
     }
+  double b_norm = 0.0;
+  for (double v : b) b_norm += v * v;
+  b_norm = std::sqrt(b_norm);
   HYPRE_StructVectorSetBoxValues(m->b, m->lo, m->hi, b.data());
   HYPRE_StructVectorSetBoxValues(m->x, m->lo, m->hi, x.data());
   HYPRE_StructVectorAssemble(m->b);
@@ -361,17 +376,22 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
   ProjectionStats st;
   auto [it, res] = m->solve(true);
   st.iterations = it;
-  if (!(res <= m->tolerance)) {
+  if (!m->met(res, b_norm)) {
     HYPRE_StructVectorSetBoxValues(m->x, m->lo, m->hi, x.data());  // again from the warm start
     HYPRE_StructVectorAssemble(m->x);
     std::tie(it, res) = m->solve(false);
     st.iterations += it;
   }
   st.residual = res;
-  st.converged = res <= m->tolerance;
+  st.converged = m->met(res, b_norm);
   HYPRE_StructVectorGetBoxValues(m->x, m->lo, m->hi, x.data());
+  // the gauge: ψ's mean over each body of air is 0 (the solve leaves it free)
+  std::fill(sums.begin(), sums.end(), 0.0);
   for (size_t c = 0; c < x.size(); ++c)
-    if (m->row[c] >= 0) m->psi[size_t(m->row[c])] = x[c];
+    if (const int64_t r = m->row[c]; r >= 0) sums[size_t(m->component[size_t(r)])] += x[c];
+  for (size_t c = 0; c < x.size(); ++c)
+    if (const int64_t r = m->row[c]; r >= 0)
+      m->psi[size_t(r)] = x[c] - sums[size_t(m->component[size_t(r)])] / double(m->component_size[size_t(m->component[size_t(r)])]);
   // u_f ← u_f − (ψ_+ − ψ_−) on every inner face, once (from its − cell); open faces keep
   // their (balanced) flow
   const auto psi_at = [&](int64_t cell) { return cell < 0 ? 0.0 : m->psi[size_t(m->row[size_t(cell)])]; };

@@ -8,9 +8,10 @@
 // leaves as enters; periodic ones wrap. (Holding ψ = 0 outside instead lets a column of warm
 // air at an open side rise without limit, a chimney with no hydrostatic pressure around it.)
 // Solved by HYPRE's conjugate gradients preconditioned by its structured-grid multigrid
-// (PFMG; diagonal scaling where that does not converge), to a relative residual of 1e-10,
-// warm-started from the previous step's ψ; one MPI rank and one thread, so that the wind does
-// not depend on the thread count (docs/decisions.md 46).
+// (PFMG; diagonal scaling where that does not converge), to a relative residual of 1e-10 or
+// a root-mean-square divergence below a given bound, whichever comes first, warm-started
+// from the previous step's ψ; one MPI rank and one thread, so that the wind does not depend
+// on the thread count (docs/decisions.md 46).
 #pragma once
 
 #include <memory>
@@ -30,7 +31,11 @@ struct ProjectionStats {
 class PressureProjection {
  public:
   /// @brief Builds the Poisson system for the grid, its solids, boundaries and base state.
-  PressureProjection(const GridShape& shape, const SolidMask& solid, Lateral lateral, const BaseState& base, double tolerance = 1e-10);
+  /// The solve stops at a relative residual of `tolerance`, or where the residual's root
+  /// mean square over the fluid cells, |Σ_f ±ρ₀_f u_f| at the mean ρ₀, is below
+  /// `divergence_tolerance` m/s (0: no such bound).
+  PressureProjection(const GridShape& shape, const SolidMask& solid, Lateral lateral, const BaseState& base, double tolerance = 1e-10,
+                     double divergence_tolerance = 0.0);
   ~PressureProjection();
   /// @brief Projects u in place. Returns the solver's figures.
   ProjectionStats project(FaceVelocity& u);

@@ -36,6 +36,54 @@ double max_abs(const FaceVelocity& u) {
   return m;
 }
 
+// the root mean square over fluid cells of |Σ_f ±ρ₀_f u_f| at the mean ρ₀, from the faces
+// directly (closed box: every face between two fluid cells, walls and solids carry nothing)
+double rms_divergence(const FaceVelocity& u, const SolidMask& solid, const BaseState& b) {
+  const GridShape& s = u.shape;
+  double sum = 0, rho = 0;
+  int n = 0;
+  for (int j = 0; j < s.ny; ++j) rho += b.rho_cell[size_t(j)] / s.ny;
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        if (solid.at(i, j, k)) continue;
+        const double rc = b.rho_cell[size_t(j)];
+        const double d = rc * (u.u[u.iu(i + 1, j, k)] - u.u[u.iu(i, j, k)]) + b.rho_face[size_t(j + 1)] * u.v[u.iv(i, j + 1, k)] -
+                         b.rho_face[size_t(j)] * u.v[u.iv(i, j, k)] + rc * (u.w[u.iw(i, j, k + 1)] - u.w[u.iw(i, j, k)]);
+        sum += d * d;
+        ++n;
+      }
+  return std::sqrt(sum / n) / rho;
+}
+
+TEST(Projection, StopsAtTheDivergenceBound) {
+  // a box walled by solid cells at its sides (and a ridge), so that every face of a fluid
+  // cell is an inner face or closed, whatever the lateral setting
+  const GridShape s = shape(14, 10, 12);
+  SolidMask solid(s);
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i)
+        if (i == 0 || k == 0 || i == s.nx - 1 || k == s.nz - 1 || (j < 3 && (i == 6 || i == 7))) solid.solid[s.index(i, j, k)] = 1;
+  const BaseState b = anelastic(s);
+  FaceVelocity strict(s), loose(s);
+  randomise(strict, 11);
+  PressureProjection p0(s, solid, Lateral::Periodic, b);
+  p0.apply_walls(strict);
+  loose = strict;
+  const double before = rms_divergence(strict, solid, b);
+  ASSERT_GT(before, 1.0);
+  const ProjectionStats st0 = p0.project(strict);
+  PressureProjection p1(s, solid, Lateral::Periodic, b, 1e-10, 1e-3);
+  const ProjectionStats st1 = p1.project(loose);
+  EXPECT_LT(rms_divergence(strict, solid, b), 1e-9 * before);
+  const double left = rms_divergence(loose, solid, b);
+  EXPECT_LE(left, 1e-3 * (1.0 + 1e-9)) << "the bound holds";
+  EXPECT_GT(left, 1e-9 * before) << "and the solve stopped there, not at round-off";
+  EXPECT_LT(st1.iterations, st0.iterations);
+  EXPECT_TRUE(st1.converged);
+}
+
 TEST(Projection, RandomWindBecomesDivergenceFree) {
   const GridShape s = shape(12, 8, 10);
   SolidMask solid(s);
