@@ -35,9 +35,10 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # Debian's python3-openvdb and python3-gdal work with /usr/bin/python3 only: build the venv on it.
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import trimesh, pytest" 2>/dev/null; then
-  /usr/bin/python3 -m venv --system-site-packages .venv
-  .venv/bin/python -m pip install --quiet --disable-pip-version-check "trimesh>=4,<5"
+# nanobind and scikit-build-core build the Python module (scripts/install-python.sh)
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import trimesh, pytest, nanobind, scikit_build_core" 2>/dev/null; then
+  [ -x .venv/bin/python ] || /usr/bin/python3 -m venv --system-site-packages .venv
+  .venv/bin/python -m pip install --quiet --disable-pip-version-check "trimesh>=4,<5" "nanobind>=2.4,<3" "scikit-build-core>=0.10"
 fi
 if [ "$with_mitsuba" = 1 ] && ! .venv/bin/python -c "import mitsuba" 2>/dev/null; then
   .venv/bin/python -m pip install --quiet --disable-pip-version-check "mitsuba==3.9.1"

@@ -8,6 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh
 bash scripts/build.sh
+bash scripts/install-python.sh
 mkdir -p out
 ./build/apps/cli/worldgen build scenes/default.toml --out out/default --report out/default-report.json
 for f in out/default/*.vdb; do ./build/apps/cli/worldgen info "$f"; done

@@ -11,3 +11,7 @@ gtest_discover_tests(worldgen_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layering COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py)
 set_tests_properties(layering PROPERTIES LABELS unit)
+
+# The library's noise at given points, for the Python module's bit-for-bit test
+add_executable(wg_noise_values tools/noise_values.cpp)
+target_link_libraries(wg_noise_values PRIVATE wg_noise wg_core wg_warnings wg_optimize)

@@ -162,10 +162,11 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string file = scene.file.string();
   // the options first: nothing is baked for a bad command line
+  const bool to_file = !opt.image.empty() || !opt.film_out;
   const auto ext = opt.image.extension().string();
-  if (ext != ".png" && ext != ".exr")
+  if (to_file && ext != ".png" && ext != ".exr")
     throw InputError(fmt::format("-o {}: the image must end in .png (sRGB) or .exr (linear)", opt.image.string()));
-  if (!opt.image.parent_path().empty() && !fs::is_directory(opt.image.parent_path()))
+  if (to_file && !opt.image.parent_path().empty() && !fs::is_directory(opt.image.parent_path()))
     throw InputError(fmt::format("-o {}: no such folder: {}", opt.image.string(), opt.image.parent_path().string()));
   const std::string integrator = opt.integrator.value_or(scene.render.integrator);
   if (integrator != "raycast" && integrator != "volpath")
@@ -264,14 +265,17 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
     for (auto& o : outs) o->commit();
     if (final_write) rep.files = names;
   };
-  set.checkpoint_seconds = opt.checkpoint_seconds;
-  set.checkpoint = [&](const render::Film& film) {
-    write_all(film, false);
-    if (opt.log) opt.log(fmt::format("{}: {} spp so far ({:.1f} s)", opt.image.string(), film.spp, since(t0)));
-  };
-  const render::Film film = render::render(rs, set, rep.stats);
+  if (to_file) {
+    set.checkpoint_seconds = opt.checkpoint_seconds;
+    set.checkpoint = [&](const render::Film& film) {
+      write_all(film, false);
+      if (opt.log) opt.log(fmt::format("{}: {} spp so far ({:.1f} s)", opt.image.string(), film.spp, since(t0)));
+    };
+  }
+  render::Film film = render::render(rs, set, rep.stats);
   rep.spp = film.spp;
-  write_all(film, true);
+  if (to_file) write_all(film, true);
+  if (opt.film_out) *opt.film_out = std::move(film);
   rep.seconds = since(t0);
   return rep;
 }

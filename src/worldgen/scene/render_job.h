@@ -19,7 +19,8 @@
 namespace wg::scene {
 
 struct RenderOptions {
-  std::filesystem::path image;             ///< .png (sRGB) or .exr (linear)
+  std::filesystem::path image;             ///< .png (sRGB) or .exr (linear); empty with film_out: no file
+  render::Film* film_out = nullptr;        ///< where set: receives the final film (linear radiance)
   std::optional<std::string> integrator;   ///< overrides render.integrator
   std::optional<int> spp, width, height;   ///< override render.spp, camera.width/height
   std::optional<double> time;              ///< overrides render.time: seconds of sampling

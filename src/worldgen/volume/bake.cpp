@@ -323,6 +323,25 @@ model::VoxelSample BakedVolume::at_index(const Vec3i& c) const {
           m_grids->material->getConstAccessor().getValue(ijk)};
 }
 
+void BakedVolume::dense(const Vec3i& lo, const Vec3i& dims, float* density, int32_t* type, int32_t* material) const {
+  const size_t sx = size_t(dims.x), sxy = size_t(dims.x) * size_t(dims.y);
+  parallel_for(size_t(dims.z), 1, [&](size_t k0, size_t k1) {
+    const auto dacc = m_grids->density->getConstAccessor();
+    const auto tacc = m_grids->type->getConstAccessor();
+    const auto macc = m_grids->material->getConstAccessor();
+    for (size_t k = k0; k < k1; ++k)
+      for (int j = 0; j < dims.y; ++j)
+        for (int i = 0; i < dims.x; ++i) {
+          const openvdb::Coord ijk(lo.x + i, lo.y + j, lo.z + int(k));
+          const size_t n = k * sxy + size_t(j) * sx + size_t(i);
+          const bool on = dacc.isValueOn(ijk);
+          if (density) density[n] = on ? dacc.getValue(ijk) : 0.0f;
+          if (type) type[n] = on ? tacc.getValue(ijk) : 0;
+          if (material) material[n] = on ? macc.getValue(ijk) : 0;
+        }
+  });
+}
+
 void BakedVolume::for_each_active(const std::function<void(const Vec3i&, const model::VoxelSample&)>& fn) const {
   const auto tacc = m_grids->type->getConstAccessor();
   const auto macc = m_grids->material->getConstAccessor();

@@ -63,6 +63,9 @@ class BakedVolume {
   model::VoxelSample at_index(const Vec3i& ijk) const;
   /// @brief Value of the voxel containing world point p (nearest voxel centre).
   model::VoxelSample at(const Vec3d& p) const { return at_index(m_lattice.index_of(p)); }
+  /// @brief Dense copy of the voxels [lo, lo + dims) (index space; may reach outside the
+  /// lattice, where air is written), x fastest then y then z; any output may be null.
+  void dense(const Vec3i& lo, const Vec3i& dims, float* density, int32_t* type, int32_t* material) const;
   /// @brief Visits every stored voxel (tiles expanded), in a deterministic order.
   void for_each_active(const std::function<void(const Vec3i&, const model::VoxelSample&)>& fn) const;
   /// @brief Whether any stored voxel occupies space (solid/liquid): used for priority.

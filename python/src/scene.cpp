@@ -1,0 +1,218 @@
+// worldgen.Scene (from TOML text, a file or a dict, validated exactly as the command line
+// does, with its messages), worldgen.build (to .vdb files) and worldgen.bake → World with
+// dense numpy crops of every volume's grids and their world bounds.
+#include "common.h"
+
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nanobind/stl/filesystem.h>
+#include <toml++/toml.h>
+
+#include <worldgen/core/error.h>
+#include <worldgen/scene/build.h>
+#include <worldgen/scene/scene.h>
+
+namespace wgpy {
+
+namespace {
+
+using wg::scene::Scene;
+
+// a Python value as TOML (bool before int: Python's bool is an int)
+void put(toml::table& t, const std::string& key, nb::handle v, const std::string& path, const std::string& file);
+
+toml::array to_array(nb::handle list, const std::string& path, const std::string& file);
+
+std::unique_ptr<toml::node> to_node(nb::handle v, const std::string& path, const std::string& file) {
+  if (nb::isinstance<nb::bool_>(v)) return std::make_unique<toml::value<bool>>(nb::cast<bool>(v));
+  if (nb::isinstance<nb::int_>(v)) return std::make_unique<toml::value<int64_t>>(nb::cast<int64_t>(v));
+  if (nb::isinstance<nb::float_>(v)) return std::make_unique<toml::value<double>>(nb::cast<double>(v));
+  if (nb::isinstance<nb::str>(v)) return std::make_unique<toml::value<std::string>>(nb::cast<std::string>(v));
+  if (PyObject_HasAttrString(v.ptr(), "__fspath__"))  // pathlib paths
+    return std::make_unique<toml::value<std::string>>(nb::cast<std::string>(nb::str(v)));
+  // dates and times as tomllib gives them
+  static nb::handle dt = nb::module_::import_("datetime").release();  // kept for the process (never destroyed after the interpreter)
+  const auto get = [&](const char* a) { return nb::cast<int>(v.attr(a)); };
+  const auto time_of = [&] {
+    return toml::time{uint8_t(get("hour")), uint8_t(get("minute")), uint8_t(get("second")), uint32_t(get("microsecond")) * 1000u};
+  };
+  if (nb::isinstance(v, dt.attr("datetime"))) {
+    const toml::date d{get("year"), unsigned(get("month")), unsigned(get("day"))};
+    nb::object off = v.attr("utcoffset")();
+    if (off.is_none()) return std::make_unique<toml::value<toml::date_time>>(toml::date_time{d, time_of()});
+    const int minutes = int(nb::cast<double>(off.attr("total_seconds")()) / 60.0);
+    return std::make_unique<toml::value<toml::date_time>>(toml::date_time{d, time_of(), toml::time_offset{0, int16_t(minutes)}});
+  }
+  if (nb::isinstance(v, dt.attr("date")))
+    return std::make_unique<toml::value<toml::date>>(toml::date{get("year"), unsigned(get("month")), unsigned(get("day"))});
+  if (nb::isinstance(v, dt.attr("time"))) return std::make_unique<toml::value<toml::time>>(time_of());
+  if (nb::isinstance<nb::dict>(v)) {
+    auto t = std::make_unique<toml::table>();
+    for (auto [k, x] : nb::borrow<nb::dict>(v)) {
+      if (!nb::isinstance<nb::str>(k)) throw wg::KeyError(file, path, "table keys must be strings");
+      const std::string key = nb::cast<std::string>(k);
+      put(*t, key, x, path.empty() ? key : path + "." + key, file);
+    }
+    return t;
+  }
+  if (nb::isinstance<nb::list>(v) || nb::isinstance<nb::tuple>(v)) return std::make_unique<toml::array>(to_array(v, path, file));
+  if (PyObject_HasAttrString(v.ptr(), "tolist"))  // numpy arrays and scalars
+    return to_node(v.attr("tolist")(), path, file);
+  throw wg::KeyError(file, path, fmt::format("a {} has no TOML form (use numbers, strings, booleans, dates, lists and dicts)",
+                                             nb::cast<std::string>(nb::str(v.type().attr("__name__")))));
+}
+
+toml::array to_array(nb::handle list, const std::string& path, const std::string& file) {
+  toml::array a;
+  size_t i = 0;
+  for (nb::handle x : list) {
+    auto n = to_node(x, fmt::format("{}[{}]", path, i++), file);
+    a.push_back(std::move(*n));
+  }
+  return a;
+}
+
+void put(toml::table& t, const std::string& key, nb::handle v, const std::string& path, const std::string& file) {
+  auto n = to_node(v, path, file);
+  t.insert_or_assign(key, std::move(*n));
+}
+
+Scene from_dict(const nb::dict& d, const std::string& file) {
+  toml::table root;
+  for (auto [k, x] : d) {
+    if (!nb::isinstance<nb::str>(k)) throw wg::KeyError(file, "", "table keys must be strings");
+    const std::string key = nb::cast<std::string>(k);
+    put(root, key, x, key, file);
+  }
+  std::ostringstream text;
+  text << root;
+  return wg::scene::parse_scene(text.str(), file);
+}
+
+nb::object json_loads(const std::string& s) { return nb::module_::import_("json").attr("loads")(s); }
+
+struct PyWorld {
+  std::shared_ptr<const Scene> scene;
+  std::shared_ptr<wg::scene::World> world;
+};
+
+const wg::volume::BakedVolume& volume_named(const PyWorld& w, const std::string& name) {
+  for (const auto& v : w.world->volumes)
+    if (v->name() == name) return *v;
+  std::string names;
+  for (const auto& v : w.world->volumes) names += (names.empty() ? "" : ", ") + v->name();
+  throw nb::key_error(fmt::format("no volume \"{}\" in this world (it has: {})", name, names).c_str());
+}
+
+}  // namespace
+
+void bind_scene(nb::module_& m) {
+  nb::class_<Scene>(m, "Scene", "A parsed and validated scene (SCENE-FORMAT.md).")
+      .def_static(
+          "load", [](const std::filesystem::path& p) { return wg::scene::load_scene(p); }, nb::arg("path"),
+          "Reads and validates a scene file; raises InputError (file, key path, allowed range) as the command line reports it.")
+      .def_static(
+          "from_toml", [](const std::string& text, const std::filesystem::path& file) { return wg::scene::parse_scene(text, file); },
+          nb::arg("text"), nb::arg("file") = "<string>",
+          "From TOML text; `file` names it in messages and resolves relative paths (its folder).")
+      .def_static(
+          "from_dict", [](const nb::dict& d, const std::string& file) { return from_dict(d, file); }, nb::arg("scene"),
+          nb::arg("file") = "<dict>", "From a dict of the scene file's tables (the same keys, validation and messages).")
+      .def_prop_ro("file", [](const Scene& s) { return s.file; })
+      .def_prop_ro("text", [](const Scene& s) { return s.text; }, "The scene as TOML text.")
+      .def_prop_ro("seed", [](const Scene& s) { return s.world.seed; })
+      .def_prop_ro(
+          "volumes",
+          [](const Scene& s) {
+            std::vector<std::string> v;
+            for (const auto& d : s.volumes) v.push_back(d.name);
+            return v;
+          },
+          "Volume names in file order.")
+      .def_prop_ro("materials", &Scene::material_names)
+      .def_prop_ro("has_simulation", [](const Scene& s) { return s.simulation.present; })
+      .def("__repr__", [](const Scene& s) { return fmt::format("<worldgen.Scene {} ({} volumes)>", s.file.string(), s.volumes.size()); });
+
+  m.def(
+      "build",
+      [](const Scene& scene, const std::filesystem::path& out_dir, nb::object progress) {
+        const std::string json = run_hooked<std::string>(progress, [&](const wg::Progress& p) {
+          wg::scene::BuildOptions o;
+          o.out_dir = out_dir;
+          o.progress = p;
+          return wg::scene::build(scene, o).to_json();
+        });
+        return json_loads(json);
+      },
+      nb::arg("scene"), nb::arg("out_dir"), nb::arg("progress") = nb::none(),
+      "`worldgen build`: bakes every volume and writes OUT_DIR/<name>.vdb (and terrain meshes, height maps), all or nothing. "
+      "progress(stage, fraction) is called on this thread; returning True or Ctrl-C cancels. Returns the build report.");
+
+  nb::class_<PyWorld>(m, "World", "A baked world: every volume's grids in memory.")
+      .def_prop_ro(
+          "volumes",
+          [](const PyWorld& w) {
+            std::vector<std::string> v;
+            for (const auto& x : w.world->volumes) v.push_back(x->name());
+            return v;
+          })
+      .def(
+          "bounds",
+          [](const PyWorld& w, const std::string& name) { return volume_named(w, name).lattice().bounds(); }, nb::arg("volume"),
+          "The volume's lattice box, m.")
+      .def(
+          "voxel_size", [](const PyWorld& w, const std::string& name) { return volume_named(w, name).lattice().voxel; }, nb::arg("volume"))
+      .def(
+          "active_voxels", [](const PyWorld& w, const std::string& name) { return volume_named(w, name).stats().active_voxels; },
+          nb::arg("volume"))
+      .def(
+          "dense",
+          [](const PyWorld& w, const std::string& name, std::optional<wg::Vec3i> lo, std::optional<wg::Vec3i> hi) {
+            const auto& v = volume_named(w, name);
+            const wg::volume::Lattice& L = v.lattice();
+            const wg::Vec3i a = lo.value_or(wg::Vec3i(0)), b = hi.value_or(L.dims);
+            if (!(b.x > a.x && b.y > a.y && b.z > a.z))
+              throw nb::value_error(fmt::format("dense: hi must exceed lo on every axis, got lo ({}, {}, {}), hi ({}, {}, {})", a.x, a.y, a.z,
+                                                b.x, b.y, b.z).c_str());
+            const wg::Vec3i d = b - a;
+            const uint64_t cells = uint64_t(d.x) * uint64_t(d.y) * uint64_t(d.z);
+            const uint64_t budget = w.scene->world.memory_budget_mib * 1024 * 1024;
+            if (cells * 12 > budget)
+              throw wg::BudgetError(fmt::format("dense {}: a {} × {} × {} crop needs {:.0f} MiB, above world.memory_budget_mib ({} MiB)", name,
+                                                d.x, d.y, d.z, double(cells * 12) / 1048576.0, w.scene->world.memory_budget_mib));
+            std::vector<float> dens(cells);
+            std::vector<int32_t> type(cells), mat(cells);
+            {
+              nb::gil_scoped_release release;
+              v.dense(a, d, dens.data(), type.data(), mat.data());
+            }
+            // numpy's [z][y][x] order (x fastest), as OpenVDB's copyToArray gives for a (z, y, x) array
+            const std::vector<size_t> shape = {size_t(d.z), size_t(d.y), size_t(d.x)};
+            nb::dict out;
+            out["density"] = to_numpy(std::move(dens), shape);
+            out["type"] = to_numpy(std::move(type), shape);
+            out["material"] = to_numpy(std::move(mat), shape);
+            out["index_min"] = a;
+            out["index_max"] = b;
+            out["bounds"] = wg::Box3d{L.origin + wg::Vec3d(a) * L.voxel, L.origin + wg::Vec3d(b) * L.voxel};
+            out["voxel_size"] = L.voxel;
+            return out;
+          },
+          nb::arg("volume"), nb::arg("lo") = nb::none(), nb::arg("hi") = nb::none(),
+          "Dense crop of the voxels [lo, hi) (index space, default the whole lattice): a dict of numpy arrays "
+          "density (float32), type and material (int32), shaped (z, y, x), and the crop's world bounds.");
+
+  m.def(
+      "bake",
+      [](const Scene& scene, nb::object progress) {
+        auto s = std::make_shared<const Scene>(scene);
+        auto world = run_hooked<std::shared_ptr<wg::scene::World>>(progress, [&](const wg::Progress& p) {
+          return std::make_shared<wg::scene::World>(wg::scene::bake_world(*s, p));
+        });
+        return PyWorld{s, world};
+      },
+      nb::arg("scene"), nb::arg("progress") = nb::none(), "Bakes every volume in memory (within world.memory_budget_mib).");
+}
+
+}  // namespace wgpy
