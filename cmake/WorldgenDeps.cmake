@@ -28,6 +28,8 @@ target_include_directories(hypre::hypre INTERFACE ${HYPRE_INCLUDE_DIR})
 target_link_libraries(hypre::hypre INTERFACE ${HYPRE_LIBRARY} MPI::MPI_C OpenMP::OpenMP_C)
 # Debian's OpenImageIOConfig.cmake names a missing opencv4 include dir; pkg-config works.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+# glTF 2.0 out (terrain .glb): Debian's tinygltf, the header plus its compiled library
+find_package(TinyGLTF REQUIRED)
 if(WG_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

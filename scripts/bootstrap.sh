@@ -12,7 +12,7 @@ packages=(
   build-essential cmake ninja-build pkg-config ccache git
   libopenvdb-dev libnanovdb-dev libboost-dev libboost-iostreams-dev libembree-dev libtbb-dev
   libopenimageio-dev libgdal-dev libtomlplusplus-dev libcli11-dev libfmt-dev libhwy-dev
-  libgtest-dev libbenchmark-dev libnoise-dev libhypre-dev
+  libgtest-dev libbenchmark-dev libnoise-dev libhypre-dev libtinygltf-dev libopenvdb-tools
   python3 python3-venv python3-pytest python3-numpy python3-openvdb python3-gdal python3-openimageio
 )
 with_mitsuba=0

@@ -36,7 +36,8 @@ void attach(Options& opt, wg::cli::ProgressBar& bar, std::FILE* log_to) {
   };
 }
 
-int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::string& report, int threads, bool dry_run) {
+int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::string& report, int threads, bool dry_run,
+              const std::string& up_axis, bool nanovdb) {
   wg::ThreadLimit limit(threads);
   const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
   if (dry_run) {
@@ -55,6 +56,8 @@ int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::st
   wg::cli::ProgressBar bar;
   wg::scene::BuildOptions opt;
   opt.out_dir = out_dir;
+  if (!up_axis.empty()) opt.up_axis = up_axis;
+  if (nanovdb) opt.nanovdb = true;
   attach(opt, bar, stdout);
   const auto rep = wg::scene::build(scene, opt);
   bar.finish_line();
@@ -123,6 +126,11 @@ int main(int argc, char** argv) {
   build->add_option("--threads", threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
   bool dry_run = false;
   build->add_flag("--dry-run", dry_run, "Validate the scene, load its inputs and estimate memory; bake and write nothing");
+  std::string up_axis;
+  bool nanovdb = false;
+  build->add_option("--up-axis", up_axis, "Up axis of the written .vdb, .nvdb, .ply and .obj (overrides export.up_axis): y | z (Blender)")
+      ->check(CLI::IsMember({"y", "z"}));
+  build->add_flag("--nanovdb", nanovdb, "Also write DIR/<name>.nvdb (NanoVDB) beside each .vdb (as export.nanovdb = true)");
 
   auto* render = app.add_subcommand("render", "Render a scene (baking its volumes) to a PNG (sRGB) or EXR (linear) image");
   fs::path render_scene;
@@ -177,7 +185,7 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, on_sigint);
   try {
-    if (*build) return run_build(scene_file, out_dir, report, threads, dry_run);
+    if (*build) return run_build(scene_file, out_dir, report, threads, dry_run, up_axis, nanovdb);
     if (*render) {
       if (*integrator_opt) ropt.integrator = integrator;
       if (*spp_opt) ropt.spp = spp;

@@ -136,17 +136,24 @@ void bind_scene(nb::module_& m) {
 
   m.def(
       "build",
-      [](const Scene& scene, const std::filesystem::path& out_dir, nb::object progress) {
+      [](const Scene& scene, const std::filesystem::path& out_dir, nb::object progress, std::optional<std::string> up_axis,
+         std::optional<bool> nanovdb) {
+        if (up_axis && *up_axis != "y" && *up_axis != "z")
+          throw wg::InputError(fmt::format("up_axis: must be \"y\" or \"z\", got \"{}\"", *up_axis));
         const std::string json = run_hooked<std::string>(progress, [&](const wg::Progress& p) {
           wg::scene::BuildOptions o;
           o.out_dir = out_dir;
+          o.up_axis = up_axis;
+          o.nanovdb = nanovdb;
           o.progress = p;
           return wg::scene::build(scene, o).to_json();
         });
         return json_loads(json);
       },
-      nb::arg("scene"), nb::arg("out_dir"), nb::arg("progress") = nb::none(),
+      nb::arg("scene"), nb::arg("out_dir"), nb::arg("progress") = nb::none(), nb::kw_only(), nb::arg("up_axis") = nb::none(),
+      nb::arg("nanovdb") = nb::none(),
       "`worldgen build`: bakes every volume and writes OUT_DIR/<name>.vdb (and terrain meshes, height maps), all or nothing. "
+      "up_axis (\"y\" | \"z\") and nanovdb override the scene's [export] table. "
       "progress(stage, fraction) is called on this thread; returning True or Ctrl-C cancels. Returns the build report.");
 
   nb::class_<PyWorld>(m, "World", "A baked world: every volume's grids in memory.")

@@ -26,7 +26,7 @@ wg_library(volume
 wg_library(io
   SOURCES io/heightmap_io.cpp io/mesh_io.cpp io/mesh_read.cpp io/vdb_io.cpp io/image_io.cpp
   PUBLIC wg_volume wg_model wg_core
-  PRIVATE PkgConfig::OIIO GDAL::GDAL OpenVDB::openvdb)
+  PRIVATE PkgConfig::OIIO GDAL::GDAL OpenVDB::openvdb TinyGLTF::TinyGLTF)
 wg_library(geometry
   SOURCES geometry/geometry.cpp
   PUBLIC wg_core

@@ -311,3 +311,16 @@ def test_simulation_stepped_frame_by_frame_equals_one_run(tmp_path):
     worldgen.simulate(scene, tmp_path / "once", frames=2)
     for name in ("frame_0002.vdb", "frame_0002.json", "precipitation.exr"):
         assert (tmp_path / "stepped" / name).read_bytes() == (tmp_path / "once" / name).read_bytes(), name
+
+
+def test_build_options_up_axis_and_nanovdb(tmp_path):
+    vdb = pytest.importorskip("pyopenvdb")
+    scene = worldgen.Scene.from_dict(SMALL, file=str(tmp_path / "small.toml"))
+    worldgen.build(scene, tmp_path / "y")
+    worldgen.build(scene, tmp_path / "z", up_axis="z", nanovdb=True)
+    wy = np.array(vdb.read(str(tmp_path / "y" / "puff.vdb"), "density").transform.indexToWorld((3, 4, 5)))
+    wz = np.array(vdb.read(str(tmp_path / "z" / "puff.vdb"), "density").transform.indexToWorld((3, 4, 5)))
+    assert np.allclose(wz, [wy[0], -wy[2], wy[1]]), "z up: (x, y, z) → (x, −z, y)"
+    assert (tmp_path / "z" / "puff.nvdb").exists() and not (tmp_path / "y" / "puff.nvdb").exists()
+    with pytest.raises(worldgen.InputError, match="up_axis"):
+        worldgen.build(scene, tmp_path / "x", up_axis="x")

@@ -133,7 +133,7 @@ std::optional<Georeference> read_georeference(const fs::path& path) {
 }
 
 void write_geotiff(const fs::path& path, const std::vector<float>& values, int width, int height, const Georeference& geo,
-                   const std::string& description) {
+                   const std::string& description, int bits) {
   register_gdal();
   GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
   if (!driver) throw std::runtime_error("GDAL has no GTiff driver");
@@ -141,7 +141,8 @@ void write_geotiff(const fs::path& path, const std::vector<float>& values, int w
   {
     char** options = nullptr;
     options = CSLSetNameValue(options, "COMPRESS", "DEFLATE");
-    std::unique_ptr<GDALDataset, GdalCloser> ds(driver->Create(file.temp_path().string().c_str(), width, height, 1, GDT_Float32, options));
+    const GDALDataType type = bits == 16 ? GDT_UInt16 : GDT_Float32;
+    std::unique_ptr<GDALDataset, GdalCloser> ds(driver->Create(file.temp_path().string().c_str(), width, height, 1, type, options));
     CSLDestroy(options);
     if (!ds) throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), CPLGetLastErrorMsg()));
     std::array<double, 6> t = geo.transform;
@@ -149,15 +150,26 @@ void write_geotiff(const fs::path& path, const std::vector<float>& values, int w
     if (!geo.wkt.empty()) ds->SetProjection(geo.wkt.c_str());
     ds->SetMetadataItem("TIFFTAG_IMAGEDESCRIPTION", description.c_str());
     GDALRasterBand* band = ds->GetRasterBand(1);
-    std::vector<float> copy = values;
-    if (band->RasterIO(GF_Write, 0, 0, width, height, copy.data(), width, height, GDT_Float32, 0, 0) != CE_None)
-      throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), CPLGetLastErrorMsg()));
+    CPLErr err;
+    if (bits == 16) {
+      const auto [lo_it, hi_it] = std::minmax_element(values.begin(), values.end());
+      const double lo = *lo_it, span = *hi_it > *lo_it ? double(*hi_it) - lo : 1.0;
+      std::vector<uint16_t> px(values.size());
+      for (size_t n = 0; n < px.size(); ++n) px[n] = uint16_t(std::lround(65535.0 * (values[n] - lo) / span));
+      band->SetScale(span / 65535.0);
+      band->SetOffset(lo);
+      err = band->RasterIO(GF_Write, 0, 0, width, height, px.data(), width, height, GDT_UInt16, 0, 0);
+    } else {
+      std::vector<float> copy = values;
+      err = band->RasterIO(GF_Write, 0, 0, width, height, copy.data(), width, height, GDT_Float32, 0, 0);
+    }
+    if (err != CE_None) throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), CPLGetLastErrorMsg()));
   }
   file.commit();
 }
 
 void write_heightmap(const fs::path& path, const std::vector<float>& heights, int nx, int nz, const std::string& quantity,
-                     const std::string& unit) {
+                     const std::string& unit, int bits) {
   const std::string ext = lower_ext(path);
   if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff")
     throw InputError(fmt::format("{}: height maps are written as .png (16-bit), .exr or .tif (float)", path.string()));
@@ -167,7 +179,7 @@ void write_heightmap(const fs::path& path, const std::vector<float>& heights, in
   const auto [lo_it, hi_it] = std::minmax_element(heights.begin(), heights.end());
   const float lo = *lo_it, hi = *hi_it;
   bool ok = true;
-  if (ext == ".png") {
+  if (ext == ".png" || bits == 16) {
     OIIO::ImageSpec spec(nx, nz, 1, OIIO::TypeDesc::UINT16);
     spec.attribute("worldgen:" + quantity + "_min", lo);
     spec.attribute("worldgen:" + quantity + "_max", hi);

@@ -1,5 +1,5 @@
-// Triangle meshes out: binary little-endian PLY (positions, normals, faces) and Wavefront OBJ,
-// both written atomically.
+// Triangle meshes out: binary little-endian PLY (positions, normals, colours, faces),
+// Wavefront OBJ and glTF 2.0 binary (.glb, through tinygltf), all written atomically.
 #pragma once
 
 #include <filesystem>
@@ -7,11 +7,20 @@
 #include <vector>
 
 #include <worldgen/core/mesh.h>
+#include <worldgen/io/export.h>
 
 namespace wg::io {
 
-/// @brief Writes `.ply` or `.obj` by the extension. Throws InputError on another extension.
-void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh);
+struct MeshExport {
+  /// .ply and .obj: the file's up axis (export.h); .glb is y up by the glTF specification
+  /// whatever this says (importers turn it: Blender's to z up)
+  UpAxis up = UpAxis::Y;
+  std::vector<Vec3f> colors;  ///< per vertex, linear RGB in [0, 1], or empty
+  std::string name = "terrain";
+};
+
+/// @brief Writes `.ply`, `.obj` or `.glb` by the extension. Throws InputError on another.
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const MeshExport& options = {});
 
 /// @brief A point cloud with named per-point float properties (e.g. velocity, diameter).
 struct PointCloud {

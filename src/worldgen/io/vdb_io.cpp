@@ -4,6 +4,10 @@
 #include <iterator>
 #include <sstream>
 
+#include <cmath>
+
+#include <nanovdb/util/IO.h>
+#include <nanovdb/util/OpenToNanoVDB.h>
 #include <openvdb/io/File.h>
 
 #include <worldgen/core/atomic_file.h>
@@ -34,6 +38,22 @@ void write_grids(const fs::path& path, const openvdb::GridPtrVec& grids, const o
   file.commit();
 }
 
+// the grid's transform in the file's frame (export.h): z up turns the world +90° about x
+openvdb::math::Transform::Ptr file_transform(const openvdb::math::Transform& xf, UpAxis up) {
+  openvdb::math::Transform::Ptr t = xf.copy();
+  if (up == UpAxis::Z) t->postRotate(M_PI / 2.0, openvdb::math::X_AXIS);
+  return t;
+}
+
+// a grid sharing `g`'s tree with the file's transform
+template <typename GridT>
+typename GridT::Ptr in_file_frame(const typename GridT::Ptr& g, UpAxis up) {
+  if (up == UpAxis::Y) return g;
+  typename GridT::Ptr c = openvdb::gridPtrCast<GridT>(g->copyGrid());
+  c->setTransform(file_transform(g->transform(), up));
+  return c;
+}
+
 std::string join(const std::vector<std::string>& v, char sep) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? std::string(1, sep) : std::string()) + v[i];
@@ -44,7 +64,8 @@ std::string join(const std::vector<std::string>& v, char sep) {
 void write_vdb(const fs::path& path, const volume::BakedVolume& v, const VdbFileInfo& info) {
   volume::ensure_openvdb();
   const volume::Grids& g = v.grids();
-  openvdb::GridPtrVec grids{g.density, g.type, g.material};
+  openvdb::GridPtrVec grids{in_file_frame<openvdb::FloatGrid>(g.density, info.up), in_file_frame<openvdb::Int32Grid>(g.type, info.up),
+                            in_file_frame<openvdb::Int32Grid>(g.material, info.up)};
   openvdb::MetaMap meta;
   meta.insertMeta("worldgen:volume", openvdb::StringMetadata(v.name()));
   meta.insertMeta("worldgen:materials", openvdb::StringMetadata(join(info.materials, '\n')));
@@ -52,7 +73,24 @@ void write_vdb(const fs::path& path, const volume::BakedVolume& v, const VdbFile
   for (int t = 0; t < model::kElementTypeCount; ++t) types.emplace_back(model::element_type_name(model::ElementType(t)));
   meta.insertMeta("worldgen:types", openvdb::StringMetadata(join(types, '\n')));
   for (const auto& [k, val] : info.extra) meta.insertMeta("worldgen:" + k, openvdb::StringMetadata(val));
+  meta.insertMeta("worldgen:up_axis", openvdb::StringMetadata(info.up == UpAxis::Z ? "z" : "y"));
   write_grids(path, grids, meta);
+}
+
+void write_nvdb(const fs::path& path, const volume::BakedVolume& v, UpAxis up) {
+  volume::ensure_openvdb();
+  const volume::Grids& g = v.grids();
+  std::vector<nanovdb::GridHandle<nanovdb::HostBuffer>> handles;
+  handles.push_back(nanovdb::openToNanoVDB(*in_file_frame<openvdb::FloatGrid>(g.density, up)));
+  handles.push_back(nanovdb::openToNanoVDB(*in_file_frame<openvdb::Int32Grid>(g.type, up)));
+  handles.push_back(nanovdb::openToNanoVDB(*in_file_frame<openvdb::Int32Grid>(g.material, up)));
+  AtomicFile file(path);
+  try {
+    nanovdb::io::writeGrids(file.temp_path().string(), handles);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(fmt::format("{}: cannot write: {}", path.string(), e.what()));
+  }
+  file.commit();
 }
 
 namespace {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <worldgen/io/export.h>
 #include <worldgen/volume/volume.h>
 
 namespace wg::io {
@@ -14,11 +15,16 @@ namespace wg::io {
 struct VdbFileInfo {
   std::vector<std::string> materials;         ///< index → name, as in the `material` grid
   std::map<std::string, std::string> extra;   ///< more string metadata (kind, seed, version)
+  UpAxis up = UpAxis::Y;                      ///< the grids' transform: y up (ours) or z up (Blender's)
 };
 
 /// @brief Writes the volume's three grids atomically. File metadata: `worldgen:materials`
 /// (names joined by newlines), `worldgen:types` (type names by index), and `extra`.
 void write_vdb(const std::filesystem::path& path, const volume::BakedVolume& v, const VdbFileInfo& info);
+
+/// @brief The same three grids as NanoVDB (`.nvdb`, uncompressed, with their transforms and
+/// names), atomically: what GPU renderers and NanoVDB's tools load directly.
+void write_nvdb(const std::filesystem::path& path, const volume::BakedVolume& v, UpAxis up);
 
 /// @brief The lattice of a dense set of grids: voxel (i, j, k) centred at
 /// origin + (i + ½, j + ½, k + ½)·voxel, values at (k·ny + j)·nx + i.

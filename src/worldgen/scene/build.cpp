@@ -12,12 +12,49 @@
 #include <worldgen/io/heightmap_io.h>
 #include <worldgen/io/mesh_io.h>
 #include <worldgen/io/vdb_io.h>
+#include <worldgen/scene/georeference.h>
 
 namespace wg::scene {
 
 namespace fs = std::filesystem;
 
+std::optional<io::Georeference> terrain_georeference(const std::vector<VolumeInstance>& instances, const Vec3d& origin, double spacing) {
+  for (const auto& inst : instances)
+    if (auto g = terrain_georeference(inst, origin, spacing)) return g;
+  return std::nullopt;
+}
+
+std::optional<io::Georeference> terrain_georeference(const VolumeInstance& inst, const Vec3d& origin, double spacing) {
+  {
+    const auto* td = std::get_if<TerrainDesc>(&inst.desc->params);
+    if (!td || td->heightmap.empty() || !inst.terrain) return std::nullopt;
+    auto g = io::read_georeference(td->heightmap);
+    if (!g || g->width <= 0 || g->height <= 0) return std::nullopt;
+    const Box3d terrain = inst.terrain->params().box;  // fit = "dem" already applied
+    // geo units per metre along the scene's x (columns) and z (rows)
+    const double sx = g->width * g->transform[1] / terrain.extent().x, sz = g->height * g->transform[5] / terrain.extent().z;
+    const double rx = g->width * g->transform[4] / terrain.extent().x, rz = g->height * g->transform[2] / terrain.extent().z;
+    const double ox = origin.x - terrain.lo.x, oz = origin.z - terrain.lo.z;
+    io::Georeference out = *g;
+    out.transform = {g->transform[0] + ox * sx + oz * rz, spacing * sx, spacing * rz, g->transform[3] + ox * rx + oz * sz, spacing * rx,
+                     spacing * sz};
+    return out;
+  }
+}
+
 namespace {
+
+// the colour of each vertex's surface material: the terrain's rule for its altitude and slope
+std::vector<Vec3f> surface_colors(const Scene& scene, const model::Terrain& t, const TriangleMesh& mesh) {
+  std::vector<Vec3f> c(mesh.positions.size());
+  for (size_t i = 0; i < c.size(); ++i) {
+    const Vec3f& p = mesh.positions[i];
+    const int32_t m = t.rule_at(p.y, t.slope_degrees(p.x, p.z)).material;
+    const Vec3d col = m >= 0 && size_t(m) < scene.materials.size() ? scene.materials[size_t(m)].color : Vec3d(0.8);
+    c[i] = Vec3f(float(col.x), float(col.y), float(col.z));
+  }
+  return c;
+}
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -167,6 +204,8 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
 
   io::VdbFileInfo info;
   info.materials = scene.material_names();
+  info.up = io::parse_up_axis(options.up_axis.value_or(scene.exports.up_axis));
+  const bool nanovdb = options.nanovdb.value_or(scene.exports.nanovdb);
   std::vector<std::pair<fs::path, fs::path>> moves;
   for (size_t i = 0; i < world.volumes.size(); ++i) {
     const auto& inst = world.instances[i];
@@ -180,18 +219,33 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
     info.extra = {{"kind", v.kind}, {"seed", std::to_string(v.seed)}, {"version", "0.1.0"},
                   {"voxel_size", fmt::format("{}", v.voxel_size)}};
     io::write_vdb(stage(v.name + ".vdb"), *world.volumes[i], info);
+    if (nanovdb) io::write_nvdb(stage(v.name + ".nvdb"), *world.volumes[i], info.up);
     if (inst.terrain) {
       const auto& td = std::get<TerrainDesc>(v.params);
       const double texel = std::min(inst.terrain->texel_size_x(), inst.terrain->texel_size_z());
       const double spacing = td.mesh_spacing > 0 ? td.mesh_spacing : std::max(v.voxel_size, texel);
       if (!td.mesh_formats.empty()) {
         const model::TriangleMesh mesh = inst.terrain->mesh(spacing);
-        for (const auto& f : td.mesh_formats) io::write_mesh(stage(v.name + "." + f), mesh);
+        io::MeshExport ex;
+        ex.up = info.up;
+        ex.name = v.name;
+        ex.colors = surface_colors(scene, *inst.terrain, mesh);
+        for (const auto& f : td.mesh_formats) io::write_mesh(stage(v.name + "." + f), mesh, ex);
       }
       if (!td.heightmap_formats.empty()) {
         const auto& l = world.volumes[i]->lattice();
         const std::vector<float> h = inst.terrain->sample_heights(l.dims.x, l.dims.z);
-        for (const auto& f : td.heightmap_formats) io::write_heightmap(stage(v.name + "_height." + f), h, l.dims.x, l.dims.z);
+        // GeoTIFFs carry the DEM's georeference (pixel (0, 0) at the lattice's min corner)
+        const auto geo = terrain_georeference(inst, l.origin, l.voxel);
+        for (const auto& f : td.heightmap_formats) {
+          if (f == "tif" || f == "tif16") {
+            const std::string name = v.name + (f == "tif" ? "_height.tif" : "_height16.tif");
+            if (geo) io::write_geotiff(stage(name), h, l.dims.x, l.dims.z, *geo, "worldgen terrain height, m", f == "tif" ? 32 : 16);
+            else io::write_heightmap(stage(name), h, l.dims.x, l.dims.z, "height", "m", f == "tif" ? 32 : 16);
+          } else {
+            io::write_heightmap(stage(v.name + "_height." + f), h, l.dims.x, l.dims.z);
+          }
+        }
       }
     }
     if (options.log)

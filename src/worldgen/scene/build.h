@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,8 @@ World bake_world(const Scene& scene, const Progress& progress, BuildReport* repo
 
 struct BuildOptions {
   std::filesystem::path out_dir;
+  std::optional<std::string> up_axis;  ///< overrides export.up_axis ("y" or "z")
+  std::optional<bool> nanovdb;         ///< overrides export.nanovdb
   Progress progress;
   std::function<void(const std::string&)> log;  ///< one line per finished step
 };

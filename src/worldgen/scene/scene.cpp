@@ -81,6 +81,12 @@ void parse_world(TomlReader r, WorldDesc& w) {
   r.finish();
 }
 
+void parse_export(TomlReader r, ExportDesc& e) {
+  e.up_axis = r.string("up_axis", e.up_axis, {"y", "z"});
+  e.nanovdb = r.boolean("nanovdb", e.nanovdb);
+  r.finish();
+}
+
 void parse_camera(TomlReader r, CameraDesc& c) {
   c.position = r.vec3("position", c.position);
   c.look_at = r.vec3("look_at", c.look_at);
@@ -370,6 +376,7 @@ Scene parse_scene(const std::string& text, const fs::path& file) {
   const fs::path dir = file.parent_path();
   TomlReader r(&root, "", fname);
   parse_world(r.table("world"), scene.world);
+  parse_export(r.table("export"), scene.exports);
   parse_camera(r.table("camera"), scene.camera);
   parse_render(r.table("render"), scene.render);
   parse_sky(r.table("sky"), scene.sky, scene.camera, r.table("camera"));

@@ -25,6 +25,12 @@ struct WorldDesc {
   uint64_t memory_budget_mib = 8192;  ///< `world.memory_budget_mib`
 };
 
+/// @brief `[export]`: how build writes files for other tools.
+struct ExportDesc {
+  std::string up_axis = "y";  ///< `export.up_axis`: "y" (ours and Houdini's) or "z" (Blender's): .vdb transforms, meshes
+  bool nanovdb = false;       ///< `export.nanovdb`: also DIR/<name>.nvdb (NanoVDB) beside each .vdb
+};
+
 struct CameraDesc {
   Vec3d position{0.0, 120.0, -400.0};
   Vec3d look_at{0.0, 60.0, 0.0};
@@ -163,6 +169,7 @@ struct SimulationDesc {
 struct Scene {
   std::filesystem::path file;
   WorldDesc world;
+  ExportDesc exports;
   CameraDesc camera;
   RenderDesc render;
   SkyDesc sky;

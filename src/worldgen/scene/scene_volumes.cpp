@@ -86,8 +86,8 @@ TerrainDesc parse_terrain(TomlReader& r, MaterialTable& mt, const fs::path& dir,
   }
 
   TomlReader out = r.table("output");
-  d.mesh_formats = out.strings("mesh", {"ply"}, {"ply", "obj"});
-  d.heightmap_formats = out.strings("heightmap", {}, {"png", "exr", "tif"});
+  d.mesh_formats = out.strings("mesh", {"ply"}, {"ply", "obj", "glb"});
+  d.heightmap_formats = out.strings("heightmap", {}, {"png", "exr", "tif", "tif16"});
   d.mesh_spacing = out.number("mesh_spacing", 0.0, 0.0, 1e6, "m");
   out.finish();
   validate_params(p, r);

@@ -1,6 +1,7 @@
 // `worldgen simulate` (SPEC.md §7a; docs/decisions.md 47–50): scene → initial state →
 // frames, resumable.
 #include <worldgen/scene/simulate.h>
+#include <worldgen/scene/georeference.h>
 
 #include <algorithm>
 #include <chrono>
@@ -94,26 +95,6 @@ Scene solid_scene(const Scene& scene) {
   return solids;
 }
 
-// The precipitation map's place on the Earth: that of the first terrain made from a
-// georeferenced DEM, the terrain's box spanning the map's columns and rows.
-std::optional<io::Georeference> georeference(const std::vector<VolumeInstance>& instances, const sim::GridShape& s) {
-  for (const auto& inst : instances) {
-    const auto* td = std::get_if<TerrainDesc>(&inst.desc->params);
-    if (!td || td->heightmap.empty() || !inst.terrain) continue;
-    auto g = io::read_georeference(td->heightmap);
-    if (!g || g->width <= 0 || g->height <= 0) continue;
-    const Box3d terrain = inst.terrain->params().box;  // fit = "dem" already applied
-    // geo units per metre along the scene's x (columns) and z (rows)
-    const double sx = g->width * g->transform[1] / terrain.extent().x, sz = g->height * g->transform[5] / terrain.extent().z;
-    const double rx = g->width * g->transform[4] / terrain.extent().x, rz = g->height * g->transform[2] / terrain.extent().z;
-    const double ox = s.origin.x - terrain.lo.x, oz = s.origin.z - terrain.lo.z;
-    io::Georeference out = *g;
-    out.transform = {g->transform[0] + ox * sx + oz * rz, s.dx * sx, s.dx * rz, g->transform[3] + ox * rx + oz * sz, s.dx * rx, s.dx * sz};
-    return out;
-  }
-  return std::nullopt;
-}
-
 // The scene's solid voxels on the model's grid: a cell is solid where its centre lies in an
 // occupying voxel (soil, rock, water, snow, vegetation) of a volume. Cloud volumes are not baked.
 void add_obstacles(const Scene& scene, Setup& su, const Progress& progress) {
@@ -135,7 +116,7 @@ void add_obstacles(const Scene& scene, Setup& su, const Progress& progress) {
             break;
           }
       }
-  su.geo = georeference(world.instances, s);
+  su.geo = terrain_georeference(world.instances, s.origin, s.dx);
 }
 
 Setup make_setup(const Scene& scene, const Progress& progress) {
@@ -166,7 +147,7 @@ Setup make_setup(const Scene& scene, const Progress& progress) {
     throw KeyError(scene.file.string(), "simulation.lapse_rate", fmt::format("takes the background below 100 K at the top ({} m up)", top));
   ms.theta_bar = [bg](double y) { return bg.theta(y); };
   if (d.obstacles) add_obstacles(scene, su, progress);
-  else if (const Scene solids = solid_scene(scene); !solids.volumes.empty()) su.geo = georeference(instantiate(solids), su.model.shape);
+  else if (const Scene solids = solid_scene(scene); !solids.volumes.empty()) su.geo = terrain_georeference(instantiate(solids), su.model.shape.origin, su.model.shape.dx);
   return su;
 }
 
