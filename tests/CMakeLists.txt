@@ -15,3 +15,10 @@ set_tests_properties(layering PROPERTIES LABELS unit)
 # The library's noise at given points, for the Python module's bit-for-bit test
 add_executable(wg_noise_values tools/noise_values.cpp)
 target_link_libraries(wg_noise_values PRIVATE wg_noise wg_core wg_warnings wg_optimize)
+
+# The whole unit suite again on each SIMD path the run-time dispatch can take (WG_SIMD limits
+# it; on a CPU without AVX-512 the avx512 run takes the best it has)
+foreach(simd avx2 avx512)
+  add_test(NAME unit_simd_${simd} COMMAND worldgen_tests --gtest_brief=1)
+  set_tests_properties(unit_simd_${simd} PROPERTIES ENVIRONMENT WG_SIMD=${simd} LABELS unit)
+endforeach()

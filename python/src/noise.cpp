@@ -2,6 +2,8 @@
 // one call per array, the interpreter released while the library runs, in parallel.
 #include "common.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include <worldgen/core/param_error.h>
@@ -97,6 +99,47 @@ void bind_noise(nb::module_& m) {
       },
       nb::arg("x"), nb::arg("y"), nb::arg("z"), nb::arg("octaves") = 6, nb::arg("seed") = 0,
       "Perlin's 1985 turbulence: Σ |noise(p·2^i)| / 2^i.");
+
+  m.def("simd_target", &wg::noise::simd_target, "The SIMD target the batched kernels run on (chosen at run time; WG_SIMD limits it).");
+  m.def(
+      "perlin3_grid",
+      [](const wg::Vec3f& origin, const wg::Vec3f& step, const wg::Vec3i& shape, uint64_t seed) {
+        if (shape.x < 1 || shape.y < 1 || shape.z < 1) throw nb::value_error("perlin3_grid: shape must be positive (nx, ny, nz)");
+        const Perlin perlin(seed);
+        std::vector<float> out(size_t(shape.x) * size_t(shape.y) * size_t(shape.z));
+        {
+          nb::gil_scoped_release release;
+          const size_t slab = size_t(shape.x) * size_t(shape.y);
+          wg::parallel_for(size_t(shape.z), 1, [&](size_t k0, size_t k1) {
+            for (size_t k = k0; k < k1; ++k)
+              perlin.noise3_grid(wg::Vec3f(origin.x, origin.y, std::fma(float(k), step.z, origin.z)), step, shape.x, shape.y, 1,
+                                 out.data() + k * slab);
+          });
+        }
+        return to_numpy(std::move(out), {size_t(shape.z), size_t(shape.y), size_t(shape.x)});
+      },
+      nb::arg("origin"), nb::arg("step"), nb::arg("shape"), nb::arg("seed") = 0,
+      "Noise over a uniform grid, one call: out[k, j, i] = noise3(origin + (i, j, k)·step), shape (nx, ny, nz) → array (nz, ny, nx). "
+      "Rows through the lattice-coherent kernel (to ~1e-6 of perlin3).");
+  m.def(
+      "fractal3_grid",
+      [](const FractalParams& params, const wg::Vec3f& origin, const wg::Vec3f& step, const wg::Vec3i& shape, uint64_t seed) {
+        params.validate();
+        if (shape.x < 1 || shape.y < 1 || shape.z < 1) throw nb::value_error("fractal3_grid: shape must be positive (nx, ny, nz)");
+        const wg::noise::Fractal f(params, seed);
+        std::vector<float> out(size_t(shape.x) * size_t(shape.y) * size_t(shape.z));
+        {
+          nb::gil_scoped_release release;
+          const size_t slab = size_t(shape.x) * size_t(shape.y);
+          wg::parallel_for(size_t(shape.z), 1, [&](size_t k0, size_t k1) {
+            for (size_t k = k0; k < k1; ++k)
+              f.grid3(wg::Vec3f(origin.x, origin.y, std::fma(float(k), step.z, origin.z)), step, shape.x, shape.y, 1, out.data() + k * slab);
+          });
+        }
+        return to_numpy(std::move(out), {size_t(shape.z), size_t(shape.y), size_t(shape.x)});
+      },
+      nb::arg("params"), nb::arg("origin"), nb::arg("step"), nb::arg("shape"), nb::arg("seed") = 0,
+      "The fractal over a uniform grid (world coordinates before params.frequency), one call → array (nz, ny, nx).");
 
   nb::class_<FractalParams>(m, "FractalParams", "Parameters of the fractal functions; the scene keys of a `fbm`/`detail` table.")
       .def(nb::init<>())

@@ -324,3 +324,24 @@ def test_build_options_up_axis_and_nanovdb(tmp_path):
     assert (tmp_path / "z" / "puff.nvdb").exists() and not (tmp_path / "y" / "puff.nvdb").exists()
     with pytest.raises(worldgen.InputError, match="up_axis"):
         worldgen.build(scene, tmp_path / "x", up_axis="x")
+
+
+def test_grid_noise_equals_pointwise_noise():
+    """One call per grid (the lattice-coherent rows) against perlin3 in double at the same points."""
+    origin, step, shape = (-3.5, 0.25, 7.0), (0.03, 0.5, 0.2), (37, 4, 3)
+    g = worldgen.noise.perlin3_grid(origin, step, shape, seed=5)
+    assert g.shape == (3, 4, 37) and g.dtype == np.float32
+    i = np.arange(37, dtype=np.float32)
+    for k in range(3):
+        for j in range(4):
+            x = (np.float32(origin[0]) + i * np.float32(step[0])).astype(np.float64)
+            y = np.full(37, np.float32(origin[1]) + np.float32(j) * np.float32(step[1]), dtype=np.float64)
+            z = np.full(37, np.float32(origin[2]) + np.float32(k) * np.float32(step[2]), dtype=np.float64)
+            assert np.abs(g[k, j] - worldgen.noise.perlin3(x, y, z, seed=5)).max() < 2e-6
+    fbm = worldgen.noise.FractalParams()
+    fbm.frequency = 0.03
+    fg = worldgen.noise.fractal3_grid(fbm, (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (20, 2, 2), seed=5)
+    xs, ys, zs = (a.astype(np.float32).ravel() for a in np.meshgrid(np.arange(20.0), np.arange(2.0), np.arange(2.0), indexing="xy"))
+    ref = worldgen.noise.fractal3(fbm, xs, ys, zs, seed=5).reshape(2, 20, 2).transpose(2, 0, 1)
+    assert np.abs(fg - ref).max() < 2e-5
+    assert worldgen.noise.simd_target() in ("AVX3", "AVX3_DL", "AVX2", "SSE4")

@@ -191,6 +191,19 @@ void Fractal::eval3(const float* x, const float* y, const float* z, const float*
       g, out, n);
 }
 
+void Fractal::grid3(const Vec3f& p0, const Vec3f& step, int nx, int ny, int nz, float* out) const {
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j) {
+      const float y = std::fma(float(j), step.y, p0.y), z = std::fma(float(k), step.z, p0.z);
+      evaluate_batch(
+          [&](size_t c0, size_t m, float s, float* nv) {
+            const float f = m_frequency * s;
+            m_perlin.noise3_row(std::fma(float(c0), step.x, p0.x) * f, step.x * f, y * f, z * f, nv, m);
+          },
+          nullptr, out + (size_t(k) * size_t(ny) + size_t(j)) * size_t(nx), size_t(nx));
+    }
+}
+
 void Fractal::eval2(const float* x, const float* y, const float* g, float* out, size_t n) const {
   float qx[kChunk], qy[kChunk];
   evaluate_batch(

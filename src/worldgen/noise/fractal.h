@@ -61,6 +61,9 @@ class Fractal {
   /// @brief Batched: out[i] = eval3((x[i], y[i], z[i]), g ? g[i] : 0).
   void eval3(const float* x, const float* y, const float* z, const float* g, float* out, size_t n) const;
   void eval2(const float* x, const float* y, const float* g, float* out, size_t n) const;
+  /// @brief A uniform grid (world coordinates, before `frequency`): out[(k·ny + j)·nx + i] =
+  /// eval3(p0 + (i, j, k)·step), every octave's noise by rows (Perlin::noise3_row).
+  void grid3(const Vec3f& p0, const Vec3f& step, int nx, int ny, int nz, float* out) const;
 
  private:
   template <typename NoiseFn> float evaluate(NoiseFn&& noise, float g) const;

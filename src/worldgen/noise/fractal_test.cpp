@@ -206,3 +206,31 @@ TEST(Fractal, BatchedEvaluationEqualsScalarForEveryKind) {
 
 }  // namespace
 }  // namespace wg::noise
+
+namespace wg::noise {
+namespace {
+
+// A fractal over a uniform grid equals the point-wise batched fractal at the same points:
+// every octave's rows (per-cell table on the low octaves, batched on the high ones).
+TEST(Fractal, GridEqualsPointwise) {
+  for (FractalKind kind : {FractalKind::Fbm, FractalKind::RidgedMultifractal, FractalKind::HybridMultifractal}) {
+    FractalParams p;
+    p.kind = kind;
+    p.octaves = 6;
+    p.frequency = 0.03;
+    const Fractal f(p, 5);
+    constexpr int nx = 45, ny = 3, nz = 2;
+    const Vec3f p0(-20.0f, 3.0f, 11.0f), step(1.0f, 1.0f, 1.0f);
+    std::vector<float> grid(size_t(nx) * ny * nz), x, y, z, pts;
+    f.grid3(p0, step, nx, ny, nz, grid.data());
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) x.push_back(p0.x + float(i)), y.push_back(p0.y + float(j)), z.push_back(p0.z + float(k));
+    pts.resize(x.size());
+    f.eval3(x.data(), y.data(), z.data(), nullptr, pts.data(), x.size());
+    for (size_t n = 0; n < pts.size(); ++n) ASSERT_NEAR(grid[n], pts[n], 2e-5) << fractal_kind_name(kind) << " " << n;
+  }
+}
+
+}  // namespace
+}  // namespace wg::noise

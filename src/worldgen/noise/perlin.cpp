@@ -4,6 +4,8 @@
 // written as coefficients; perlin_test.cpp checks the two agree for every h.
 #include <worldgen/noise/perlin.h>
 
+#include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include <worldgen/core/rng.h>
@@ -55,6 +57,28 @@ void Perlin::noise3(const float* x, const float* y, const float* z, float* out, 
   size_t done = 0;
   perlin_noise3_simd(m_perm32.data(), x, y, z, out, n, done);
   for (size_t i = done; i < n; ++i) out[i] = noise3(x[i], y[i], z[i]);
+}
+
+void Perlin::noise3_row(float x0, float dx, float y, float z, float* out, size_t n) const {
+  // the table of cells pays where a cell holds several samples; beyond, the batched path
+  if (std::fabs(dx) < 0.25f) {
+    perlin_noise3_row(m_perm.data(), x0, dx, y, z, out, n);
+    return;
+  }
+  constexpr size_t kChunk = 256;
+  float xs[kChunk], ys[kChunk], zs[kChunk];
+  for (size_t c0 = 0; c0 < n; c0 += kChunk) {
+    const size_t m = std::min(kChunk, n - c0);
+    for (size_t i = 0; i < m; ++i) xs[i] = std::fma(float(c0 + i), dx, x0), ys[i] = y, zs[i] = z;
+    noise3(xs, ys, zs, out + c0, m);
+  }
+}
+
+void Perlin::noise3_grid(const Vec3f& p0, const Vec3f& step, int nx, int ny, int nz, float* out) const {
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      noise3_row(p0.x, step.x, std::fma(float(j), step.y, p0.y), std::fma(float(k), step.z, p0.z),
+                 out + (size_t(k) * size_t(ny) + size_t(j)) * size_t(nx), size_t(nx));
 }
 
 void Perlin::noise2(const float* x, const float* y, float* out, size_t n) const {

@@ -33,6 +33,11 @@ class Perlin {
   /// The entry point later SIMD work replaces; the arrays must not alias `out`.
   void noise3(const float* x, const float* y, const float* z, float* out, size_t n) const;
   void noise2(const float* x, const float* y, float* out, size_t n) const;
+  /// @brief A row of a uniform grid: out[i] = noise3(x0 + i·dx, y, z), i < n (to ~1e-6).
+  void noise3_row(float x0, float dx, float y, float z, float* out, size_t n) const;
+  /// @brief A uniform grid: out[(k·ny + j)·nx + i] = noise3(x0 + i·dx, y0 + j·dy, z0 + k·dz),
+  /// row by row (FastNoise2's GenUniformGrid3D is this with x0 = xStart·f, dx = f).
+  void noise3_grid(const Vec3f& p0, const Vec3f& step, int nx, int ny, int nz, float* out) const;
 
   /// @brief Gradient table entries (g·(x, y, z) = Perlin's grad(h, x, y, z)), for tests.
   static const std::array<std::array<int8_t, 3>, 16>& gradient_table();
@@ -46,6 +51,13 @@ class Perlin {
 /// @brief SIMD kernels (perlin_simd.cpp): fill out[0, done) with done a multiple of the lane
 /// count; the caller finishes the tail with the scalar path.
 void perlin_noise3_simd(const int32_t* perm, const float* x, const float* y, const float* z, float* out, size_t n, size_t& done);
+/// @brief out[i] = noise3(x0 + i·dx, y, z) for i < n, from the doubled table `perm` (512
+/// entries): the row's y and z work done once, four coefficients per lattice cell along x,
+/// then per sample the fade and three fused multiply-adds. Equals noise3 to ~1e-6.
+void perlin_noise3_row(const uint8_t* perm, float x0, float dx, float y, float z, float* out, size_t n);
+/// @brief The SIMD target the batched kernels run on ("AVX3" is AVX-512, "AVX2", "SSE4"…),
+/// chosen at run time from what the CPU has; WG_SIMD = sse4 | avx2 | avx512 limits the choice.
+const char* simd_target();
 void perlin_noise2_simd(const int32_t* perm, const float* x, const float* y, float* out, size_t n, size_t& done);
 
 // ---------------------------------------------------------------------------------------

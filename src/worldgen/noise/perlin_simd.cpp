@@ -1,17 +1,22 @@
-// Batched improved Perlin noise with Highway (static dispatch: the target the build's -march
-// allows, AVX2 for x86-64-v3). Same algorithm as perlin.h lane by lane: the hashes come from
-// gathers into the permutation table, the gradient dot product from Perlin's grad() written
-// with lane selects (no branches, no gradient gathers). Results equal the scalar path up to
-// floating-point contraction (|Δ| < 1e-6, perlin_test.cpp).
-#include <worldgen/noise/perlin.h>
-
+// Batched improved Perlin noise with Highway, dispatched at run time (foreach_target: every
+// x86 target from SSE4 to AVX-512 compiled, the best the CPU has chosen on the first call;
+// WG_SIMD forces one for tests). Same algorithm as perlin.h lane by lane: the hashes come
+// from gathers into the permutation table, the gradient dot product from Perlin's grad()
+// written with lane selects (no branches, no gradient gathers). Results equal the scalar
+// path up to floating-point contraction (|Δ| < 1e-6, perlin_test.cpp). Rows of a uniform grid
+// go through a table of per-cell coefficients instead (perlin_noise3_row).
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "worldgen/noise/perlin_simd.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include <worldgen/noise/perlin.h>
+
+HWY_BEFORE_NAMESPACE();
 namespace wg::noise {
+namespace HWY_NAMESPACE {
 
 namespace hn = hwy::HWY_NAMESPACE;
-
-namespace {
 
 using DF = hn::ScalableTag<float>;
 using DI = hn::RebindToSigned<DF>;
@@ -56,9 +61,7 @@ HWY_INLINE VF fade(DF df, VF t) {
 
 HWY_INLINE VF lerp(VF t, VF a, VF b) { return hn::MulAdd(t, hn::Sub(b, a), a); }
 
-}  // namespace
-
-void perlin_noise3_simd(const int32_t* perm, const float* px, const float* py, const float* pz, float* out, size_t n,
+void Noise3Kernel(const int32_t* perm, const float* px, const float* py, const float* pz, float* out, size_t n,
                         size_t& done) {
   const DF df;
   const DI di;
@@ -91,7 +94,7 @@ void perlin_noise3_simd(const int32_t* perm, const float* px, const float* py, c
   done = i;
 }
 
-void perlin_noise2_simd(const int32_t* perm, const float* px, const float* py, float* out, size_t n, size_t& done) {
+void Noise2Kernel(const int32_t* perm, const float* px, const float* py, float* out, size_t n, size_t& done) {
   const DF df;
   const DI di;
   const size_t N = hn::Lanes(df);
@@ -116,4 +119,128 @@ void perlin_noise2_simd(const int32_t* perm, const float* px, const float* py, f
   done = i;
 }
 
+// A row along x from a table of per-cell coefficients (perlin_noise3_row): in the cell of
+// lattice column c the noise is α₀ + α₁·f + u(f)·(β₀ + β₁·f), f the fraction in the cell.
+void Row3Kernel(const float* a0, const float* a1, const float* b0, const float* b1, int32_t base, int32_t cells, float x0, float dx,
+                float* out, size_t n) {
+  const DF df;
+  const DI di;
+  const size_t N = hn::Lanes(df);
+  const VF step = hn::Set(df, dx), start = hn::Set(df, x0);
+  const VI lo = hn::Zero(di), hi = hn::Set(di, cells - 1), b = hn::Set(di, base);
+  VF idx = hn::Iota(df, 0.0f);
+  const VF lanes = hn::Set(df, float(N));
+  for (size_t i = 0; i < n; i += N) {
+    const VF x = hn::MulAdd(idx, step, start);
+    const VF fl = hn::Floor(x);
+    const VF f = hn::Sub(x, fl);
+    // lanes past the end compute a clamped cell and are not stored
+    const VI c = hn::Min(hn::Max(hn::Sub(hn::ConvertTo(di, fl), b), lo), hi);
+    const VF r = hn::MulAdd(fade(df, f), hn::MulAdd(hn::GatherIndex(df, b1, c), f, hn::GatherIndex(df, b0, c)),
+                            hn::MulAdd(hn::GatherIndex(df, a1, c), f, hn::GatherIndex(df, a0, c)));
+    if (i + N <= n) hn::StoreU(r, df, out + i);
+    else hn::BlendedStore(r, hn::FirstN(df, n - i), df, out + i);
+    idx = hn::Add(idx, lanes);
+  }
+}
+
+}  // namespace HWY_NAMESPACE
 }  // namespace wg::noise
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <mutex>
+#include <string_view>
+#include <vector>
+
+namespace wg::noise {
+
+HWY_EXPORT(Noise3Kernel);
+HWY_EXPORT(Noise2Kernel);
+HWY_EXPORT(Row3Kernel);
+
+namespace {
+
+// WG_SIMD=sse4|avx2|avx512|best (default best): the targets the dispatch may choose
+void choose_targets() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    const char* env = std::getenv("WG_SIMD");
+    if (!env) return;
+    const std::string_view v(env);
+    int64_t t = 0;
+    if (v == "sse4") t = HWY_SSE4;
+    else if (v == "avx2") t = HWY_AVX2;
+    else if (v == "avx512") t = HWY_AVX3;
+    // never a target this CPU lacks (it would fault) or this build did not compile: then the best
+    if (t && (hwy::SupportedTargets() & t & HWY_TARGETS)) hwy::SetSupportedTargetsForTest(t | HWY_EMU128 | HWY_SCALAR);
+  });
+}
+
+}  // namespace
+
+const char* simd_target() {
+  choose_targets();
+  // the target the dispatch table picks: the best of the supported ones it was compiled for
+  const int64_t supported = hwy::SupportedTargets() & HWY_TARGETS;
+  return hwy::TargetName(supported & -supported);
+}
+
+void perlin_noise3_simd(const int32_t* perm, const float* x, const float* y, const float* z, float* out, size_t n, size_t& done) {
+  choose_targets();
+  HWY_DYNAMIC_DISPATCH(Noise3Kernel)(perm, x, y, z, out, n, done);
+}
+
+void perlin_noise2_simd(const int32_t* perm, const float* x, const float* y, float* out, size_t n, size_t& done) {
+  choose_targets();
+  HWY_DYNAMIC_DISPATCH(Noise2Kernel)(perm, x, y, out, n, done);
+}
+
+void perlin_noise3_row(const uint8_t* p, float x0, float dx, float y, float z, float* out, size_t n) {
+  if (n == 0) return;
+  choose_targets();
+  // the row's y and z: lattice rows, fractions and fades once
+  const float fly = std::floor(y), flz = std::floor(z);
+  const unsigned Y = unsigned(int64_t(fly)) & 255u, Z = unsigned(int64_t(flz)) & 255u;
+  const double fy = double(y - fly), fz = double(z - flz);
+  const double v = double(detail::fade(float(fy))), w = double(detail::fade(float(fz)));
+  // the cells the row's samples fall in (x computed as the kernel does), one spare each side
+  const float xa = x0, xb = std::fma(float(n - 1), dx, x0);
+  const int32_t first = int32_t(std::floor(std::min(xa, xb))) - 1, last = int32_t(std::floor(std::max(xa, xb))) + 1;
+  const int32_t cells = last - first + 1;
+  thread_local std::vector<float> table;
+  table.resize(size_t(4 * cells));
+  float *a0 = table.data(), *a1 = a0 + cells, *b0 = a1 + cells, *b1 = b0 + cells;
+  // weights of the four (y, z) corners in the y- and z-lerps: lerp(w, lerp(v, ·, ·), lerp(v, ·, ·))
+  const double W[2][2] = {{(1 - v) * (1 - w), (1 - v) * w}, {v * (1 - w), v * w}};
+  const double oy[2] = {fy, fy - 1.0}, oz[2] = {fz, fz - 1.0};
+  for (int32_t c = 0; c < cells; ++c) {
+    const unsigned X = unsigned(first + c) & 255u;
+    const unsigned A = p[X] + Y, B = p[X + 1] + Y;
+    const unsigned H[2][2] = {{p[A] + Z, p[A + 1] + Z}, {p[B] + Z, p[B + 1] + Z}};  // [dx][dy] + dz
+    double s_a0 = 0, s_a1 = 0, s_b0 = 0, s_b1 = 0;
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dz = 0; dz < 2; ++dz) {
+        // n(f) = gx·(f − dx) + gy·(fy − dy) + gz·(fz − dz) for the corners dx = 0 and 1
+        double g[2], e[2];
+        for (int cx = 0; cx < 2; ++cx) {
+          const unsigned h = p[H[cx][dy] + unsigned(dz)] & 15u;
+          g[cx] = detail::kGx[h];
+          e[cx] = -g[cx] * cx + detail::kGy[h] * oy[dy] + detail::kGz[h] * oz[dz];
+        }
+        const double wt = W[dy][dz];
+        s_a0 += wt * e[0];
+        s_a1 += wt * g[0];
+        s_b0 += wt * (e[1] - e[0]);
+        s_b1 += wt * (g[1] - g[0]);
+      }
+    a0[c] = float(s_a0), a1[c] = float(s_a1), b0[c] = float(s_b0), b1[c] = float(s_b1);
+  }
+  HWY_DYNAMIC_DISPATCH(Row3Kernel)(a0, a1, b0, b1, first, cells, x0, dx, out, n);
+}
+
+}  // namespace wg::noise
+#endif  // HWY_ONCE

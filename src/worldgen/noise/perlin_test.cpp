@@ -3,6 +3,9 @@
 #include <worldgen/noise/perlin.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -145,6 +148,72 @@ TEST(Perlin, BatchedSimdEqualsScalar) {
       ASSERT_NEAR(out2[i], n.noise2(x[i], z[i]), 2e-6f) << i;
     }
   }
+}
+
+}  // namespace
+}  // namespace wg::noise
+
+namespace wg::noise {
+namespace {
+
+// Every batch length from 1 to past two of the widest vectors (AVX-512: 16 lanes): the
+// vector body, the scalar tail and the masked row tail all run. Against the double-precision
+// scalar noise at the same float coordinates.
+TEST(Perlin, BatchesOfEveryTailLength) {
+  const Perlin n(3);
+  for (size_t len = 1; len <= 40; ++len) {
+    std::vector<float> x(len), y(len), z(len), out(len);
+    for (size_t i = 0; i < len; ++i) x[i] = -7.3f + 0.37f * float(i), y[i] = 2.1f - 0.11f * float(i), z[i] = 0.5f * float(i * i % 13);
+    n.noise3(x.data(), y.data(), z.data(), out.data(), len);
+    for (size_t i = 0; i < len; ++i) ASSERT_NEAR(out[i], n.noise3(double(x[i]), double(y[i]), double(z[i])), 2e-6) << len << " " << i;
+  }
+}
+
+// Rows of a uniform grid (the per-cell table for steps below a quarter cell, the batched
+// path above), negative and positive starts, every length up to 40: the noise at
+// x0 + i·dx as the kernel computes it (one fused multiply-add), against double precision.
+TEST(Perlin, GridRowsEqualTheNoise) {
+  for (uint64_t seed : {0ull, 11ull}) {
+    const Perlin n(seed);
+    for (float dx : {0.001f, 0.03f, 0.2f, -0.07f, 0.3f, 1.7f})
+      for (float x0 : {-300.25f, -0.5f, 0.0f, 17.75f})
+        for (size_t len : {1, 2, 7, 15, 16, 17, 31, 33, 40, 1000}) {
+          std::vector<float> out(len);
+          const float y = 3.3f * x0 + 0.41f, z = -1.9f + 0.013f * float(len);
+          n.noise3_row(x0, dx, y, z, out.data(), len);
+          for (size_t i = 0; i < len; ++i) {
+            const double x = double(std::fma(float(i), dx, x0));
+            ASSERT_NEAR(out[i], n.noise3(x, double(y), double(z)), 2e-6) << "dx " << dx << " x0 " << x0 << " len " << len << " i " << i;
+          }
+        }
+  }
+}
+
+TEST(Perlin, GridEqualsTheNoiseAndSpecVector) {
+  const Perlin n(0);
+  constexpr int nx = 37, ny = 5, nz = 4;
+  const Vec3f p0(3.14f, 42.0f, 7.0f), step(0.03f, 0.5f, 0.25f);
+  std::vector<float> out(size_t(nx) * ny * nz);
+  n.noise3_grid(p0, step, nx, ny, nz, out.data());
+  EXPECT_NEAR(out[0], 0.136919958784, 2e-6) << "SPEC §2's vector at the grid's first point";
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const double x = std::fma(float(i), step.x, p0.x), y = std::fma(float(j), step.y, p0.y), z = std::fma(float(k), step.z, p0.z);
+        ASSERT_NEAR(out[(size_t(k) * ny + size_t(j)) * nx + size_t(i)], n.noise3(x, y, z), 2e-6);
+      }
+}
+
+// The dispatch honours WG_SIMD (ctest runs these tests with avx2 and with avx512 too).
+TEST(Perlin, SimdTargetIsTheOneAsked) {
+  const std::string target = simd_target();
+  const char* env = std::getenv("WG_SIMD");
+  const std::string want = env ? env : "";
+  if (want == "avx2") EXPECT_EQ(target, "AVX2");
+  else if (want == "avx512" && __builtin_cpu_supports("avx512f")) EXPECT_EQ(target, "AVX3");
+  else if (__builtin_cpu_supports("avx512f")) EXPECT_TRUE(target == "AVX3" || target == "AVX3_DL") << target;
+  else EXPECT_FALSE(target.empty());
+  std::printf("[ simd ] %s\n", target.c_str());
 }
 
 }  // namespace
