@@ -7,11 +7,9 @@ option(WG_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(WG_BUILD_CLI "Build the worldgen command line" ON)
 option(WG_BUILD_PYTHON "Build the Python module (pip install . sets it)" OFF)
 if(SKBUILD)
-  # `pip install .` (scikit-build-core): the module and the libraries it needs, nothing else
+  # `pip install .` (scikit-build-core) builds in build/ too: the module beside the rest, and
+  # nothing already built is built again
   set(WG_BUILD_PYTHON ON)
-  set(WG_BUILD_TESTS OFF)
-  set(WG_BUILD_BENCH OFF)
-  set(WG_BUILD_CLI OFF)
 endif()
 set(WG_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 set(WG_ARCH "x86-64-v3" CACHE STRING "Value of -march (x86-64-v3 = AVX2 + FMA; 'native' for this CPU)")

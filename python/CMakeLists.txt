@@ -20,5 +20,5 @@ nanobind_add_stub(_worldgen_stub
   PYTHON_PATH $<TARGET_FILE_DIR:_worldgen>
   DEPENDS _worldgen)
 
-install(TARGETS _worldgen LIBRARY DESTINATION worldgen)
-install(DIRECTORY ${_stubs}/_worldgen DESTINATION worldgen)
+install(TARGETS _worldgen LIBRARY DESTINATION worldgen COMPONENT python)
+install(DIRECTORY ${_stubs}/_worldgen DESTINATION worldgen COMPONENT python)

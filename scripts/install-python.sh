@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds and installs the Python module `worldgen` into .venv (`pip install .`: scikit-build-core
-# runs the same CMake project into build/python, ccache sharing the objects of build/). Needs
-# scripts/bootstrap.sh done.
+# runs the same CMake project in build/, so after scripts/build.sh only the module is built).
+# Needs scripts/bootstrap.sh done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --no-build-isolation .

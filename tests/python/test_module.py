@@ -99,7 +99,9 @@ def test_noise_releases_the_interpreter():
     t.start()
     time.sleep(0.02)
     t0 = time.perf_counter()
-    worldgen.noise.fractal3(worldgen.noise.FractalParams(), x, x, x)
+    deep = worldgen.noise.FractalParams()
+    deep.octaves = 16  # a second or so: long against the ticker's millisecond
+    worldgen.noise.fractal3(deep, x, x, x)
     t1 = time.perf_counter()
     stop.set()
     t.join()
