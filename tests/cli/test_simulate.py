@@ -374,3 +374,37 @@ def test_bad_options_exit_2(tmp_path):
     assert proc.returncode == 2 and "excludes" in proc.stderr
     proc = run("simulate", ROOT / "scenes" / "cumulus_study.toml", "--out", tmp_path / "o")
     assert proc.returncode == 2 and "simulation" in proc.stderr
+
+
+def test_up_axis_z_turns_frames_and_rain(tmp_path):
+    """export.up_axis = "z": the frame's grids and rain in Blender's frame, (x, y, z) → (x, −z, y),
+    values and transform alike; the --render frames (rendered from a y-up copy) unchanged."""
+    outs = {}
+    for up in ("y", "z"):
+        (tmp_path / up).mkdir()
+        scene = scene_file(tmp_path / up, ROOT / "scenes" / "orographic.toml",
+                           lambda d, up=up: (d["simulation"].update(cell_size=1000.0, duration=2400.0, output_interval=2400.0),
+                                             d.update(export={"up_axis": up})))
+        out = tmp_path / up / "out"
+        run("simulate", scene, "--out", out, "--render", "--width", "24", "--height", "14", "--spp", "1", check=True)
+        outs[up] = out
+    gy = vdb.read(str(outs["y"] / "frame_0001.vdb"), "velocity")
+    gz = vdb.read(str(outs["z"] / "frame_0001.vdb"), "velocity")
+    for ijk in [(0, 0, 0), (30, 4, 2), (119, 9, 3)]:
+        a, b = np.array(gy.transform.indexToWorld(ijk)), np.array(gz.transform.indexToWorld(ijk))
+        assert np.allclose(b, [a[0], -a[2], a[1]]), (ijk, a, b)
+    box = gy.evalActiveVoxelBoundingBox()
+    shape = tuple(int(box[1][a] - box[0][a] + 1) for a in range(3))
+    vy = np.zeros(shape + (3,), np.float32)
+    vz = np.zeros(shape + (3,), np.float32)
+    gy.copyToArray(vy, ijk=box[0])
+    gz.copyToArray(vz, ijk=box[0])
+    assert np.abs(vy).max() > 1.0
+    assert np.array_equal(vz, np.stack([vy[..., 0], -vy[..., 2], vy[..., 1]], axis=-1))
+    _, dy = read_ply_points(outs["y"] / "rain_0001.ply")
+    _, dz = read_ply_points(outs["z"] / "rain_0001.ply")
+    assert len(dy) > 100, "rain after 40 minutes"
+    assert np.array_equal(dz[:, :3], np.stack([dy[:, 0], -dy[:, 2], dy[:, 1]], axis=-1))
+    assert np.array_equal(dz[:, 3:6], np.stack([dy[:, 3], -dy[:, 5], dy[:, 4]], axis=-1)), "velocities turned too"
+    assert (outs["y"] / "frame_0001.png").read_bytes() == (outs["z"] / "frame_0001.png").read_bytes()
+    assert not list(outs["z"].glob(".render_*")), "the render's y-up copy is removed"

@@ -155,7 +155,7 @@ void write_geotiff(const fs::path& path, const std::vector<float>& values, int w
       const auto [lo_it, hi_it] = std::minmax_element(values.begin(), values.end());
       const double lo = *lo_it, span = *hi_it > *lo_it ? double(*hi_it) - lo : 1.0;
       std::vector<uint16_t> px(values.size());
-      for (size_t n = 0; n < px.size(); ++n) px[n] = uint16_t(std::lround(65535.0 * (values[n] - lo) / span));
+      for (size_t n = 0; n < px.size(); ++n) px[n] = uint16_t(std::lround(65535.0 * (double(values[n]) - lo) / span));
       band->SetScale(span / 65535.0);
       band->SetOffset(lo);
       err = band->RasterIO(GF_Write, 0, 0, width, height, px.data(), width, height, GDT_UInt16, 0, 0);

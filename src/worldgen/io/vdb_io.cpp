@@ -140,8 +140,9 @@ typename GridT::Ptr dense_to_grid(const DenseLayout& l, const DenseGrid& d, Valu
 void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vector<DenseGrid>& grids,
                      const std::map<std::string, std::string>& meta) {
   volume::ensure_openvdb();
-  auto xf = openvdb::math::Transform::createLinearTransform(l.voxel);
-  xf->postTranslate(openvdb::Vec3d(l.origin.x + 0.5 * l.voxel, l.origin.y + 0.5 * l.voxel, l.origin.z + 0.5 * l.voxel));
+  auto lin = openvdb::math::Transform::createLinearTransform(l.voxel);
+  lin->postTranslate(openvdb::Vec3d(l.origin.x + 0.5 * l.voxel, l.origin.y + 0.5 * l.voxel, l.origin.z + 0.5 * l.voxel));
+  const auto xf = file_transform(*lin, l.up);
   openvdb::GridPtrVec out_grids;
   for (const DenseGrid& d : grids) {
     openvdb::GridBase::Ptr g;
@@ -161,6 +162,7 @@ void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vect
   }
   openvdb::MetaMap m;
   for (const auto& [k, v] : meta) m.insertMeta(k, openvdb::StringMetadata(v));
+  m.insertMeta("worldgen:up_axis", openvdb::StringMetadata(l.up == UpAxis::Z ? "z" : "y"));
   write_grids(path, out_grids, m, stamp_content_uuid);
 }
 

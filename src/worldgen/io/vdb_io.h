@@ -32,6 +32,7 @@ struct DenseLayout {
   int nx = 0, ny = 0, nz = 0;
   double voxel = 1.0;
   Vec3d origin;
+  UpAxis up = UpAxis::Y;  ///< the transform in the file's frame (vector values are the caller's to turn)
 };
 
 /// @brief One grid of a dense layout: float (components = 1) or vec3 (3, interleaved).

@@ -240,7 +240,8 @@ std::string frame_name(int frame, std::string_view ext, std::string_view prefix 
 // σ = 1.5 LWC / (ρ_w r_e) = 0.15 /m per g/m³ of cloud water (decisions.md 48).
 constexpr double kDensityPerGramPerM3 = 3.0;
 
-void write_frame_vdb(const fs::path& path, const sim::Model& m, const std::vector<const VolumeDesc*>& masses, int frame, double time) {
+void write_frame_vdb(const fs::path& path, const sim::Model& m, const std::vector<const VolumeDesc*>& masses, int frame, double time,
+                     io::UpAxis up) {
   const sim::GridShape& s = m.shape();
   const sim::BaseState& b = m.base();
   const size_t n = s.cells();
@@ -258,12 +259,16 @@ void write_frame_vdb(const fs::path& path, const sim::Model& m, const std::vecto
         qr[c] = float(m.moist.qr.v[c]);
         temp[c] = float(m.moist.theta.v[c] * b.exner_cell[size_t(j)]);
         const auto& u = m.wind;
-        vel[3 * c + 0] = float(0.5 * (u.u[u.iu(i, j, k)] + u.u[u.iu(i + 1, j, k)]));
-        vel[3 * c + 1] = float(0.5 * (u.v[u.iv(i, j, k)] + u.v[u.iv(i, j + 1, k)]));
-        vel[3 * c + 2] = float(0.5 * (u.w[u.iw(i, j, k)] + u.w[u.iw(i, j, k + 1)]));
+        // the wind in the file's frame (export.up_axis)
+        const Vec3d wind = io::to_file_frame(Vec3d(0.5 * (u.u[u.iu(i, j, k)] + u.u[u.iu(i + 1, j, k)]), 0.5 * (u.v[u.iv(i, j, k)] + u.v[u.iv(i, j + 1, k)]),
+                                                  0.5 * (u.w[u.iw(i, j, k)] + u.w[u.iw(i, j, k + 1)])),
+                                            up);
+        vel[3 * c + 0] = float(wind.x);
+        vel[3 * c + 1] = float(wind.y);
+        vel[3 * c + 2] = float(wind.z);
         for (size_t t = 0; t < masses.size(); ++t) tr[t][c] = float(m.tracers[t].v[c]);
       }
-  io::DenseLayout l{s.nx, s.ny, s.nz, s.dx, s.origin};
+  io::DenseLayout l{s.nx, s.ny, s.nz, s.dx, s.origin, up};
   std::vector<io::DenseGrid> g;
   g.push_back({"density", 1, density.data(), true, false, 0.0f,
                {{"worldgen:definition", "3 x cloud water in g/m^3: the default cloud material gives droplets of 10 um effective radius"}}});
@@ -307,13 +312,14 @@ std::vector<sim::RainDrop> frame_drops(const sim::Model& m, const SimulationDesc
   return drops;
 }
 
-void write_rain_ply(const fs::path& path, const std::vector<sim::RainDrop>& drops) {
+void write_rain_ply(const fs::path& path, const std::vector<sim::RainDrop>& drops, io::UpAxis up) {
   io::PointCloud pc;
-  pc.comment = "worldgen display rain: metres, y up; velocity m/s, diameter mm (Marshall-Palmer)";
+  pc.comment = fmt::format("worldgen display rain: metres, {} up; velocity m/s, diameter mm (Marshall-Palmer)", up == io::UpAxis::Z ? "z" : "y");
   pc.property_names = {"vx", "vy", "vz", "diameter"};
   for (const auto& r : drops) {
-    pc.positions.insert(pc.positions.end(), {float(r.position.x), float(r.position.y), float(r.position.z)});
-    pc.properties.insert(pc.properties.end(), {float(r.velocity.x), float(r.velocity.y), float(r.velocity.z), float(r.diameter_mm)});
+    const Vec3d p = io::to_file_frame(r.position, up), v = io::to_file_frame(r.velocity, up);
+    pc.positions.insert(pc.positions.end(), {float(p.x), float(p.y), float(p.z)});
+    pc.properties.insert(pc.properties.end(), {float(v.x), float(v.y), float(v.z), float(r.diameter_mm)});
   }
   io::write_points_ply(path, pc);
 }
@@ -566,8 +572,9 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
   rep.setup_seconds = since(t_start);
   const auto write_outputs = [&](const FrameLog& fl, const std::vector<sim::RainDrop>& drops) {
     const auto t0 = Clock::now();
-    write_frame_vdb(out / frame_name(fl.frame, "vdb"), model, su.masses, fl.frame, fl.time);
-    write_rain_ply(out / frame_name(fl.frame, "ply", "rain_"), drops);
+    const io::UpAxis up = io::parse_up_axis(scene.exports.up_axis);
+    write_frame_vdb(out / frame_name(fl.frame, "vdb"), model, su.masses, fl.frame, fl.time, up);
+    write_rain_ply(out / frame_name(fl.frame, "ply", "rain_"), drops, up);
     write_precipitation(out, scene, model, su, fl.frame, fl.time);
     write_file_atomic(out / frame_name(fl.frame, "json"), frame_json(fl, model));
     rep.output_seconds += since(t0);
@@ -578,7 +585,20 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
       ro.width = opt.width, ro.height = opt.height, ro.spp = opt.spp;
       ro.checkpoint_seconds = 0.0;
       ro.progress.cancelled = opt.progress.cancelled;
-      const Scene fs_scene = frame_scene(scene, out / frame_name(fl.frame, "vdb"), drops, rep.cell_size);
+      // the render reads the frame in our frame (y up): a z-up export gets a y-up copy for it
+      fs::path frame_vdb = out / frame_name(fl.frame, "vdb");
+      struct Remove {
+        fs::path p;
+        ~Remove() {
+          std::error_code ec;
+          if (!p.empty()) fs::remove(p, ec);
+        }
+      } render_copy;
+      if (io::parse_up_axis(scene.exports.up_axis) != io::UpAxis::Y) {
+        render_copy.p = frame_vdb = out / (".render_" + frame_name(fl.frame, "vdb"));
+        write_frame_vdb(frame_vdb, model, su.masses, fl.frame, fl.time, io::UpAxis::Y);
+      }
+      const Scene fs_scene = frame_scene(scene, frame_vdb, drops, rep.cell_size);
       const RenderReport rr = render(fs_scene, ro);
       if (rr.stats.interrupted) throw Cancelled();  // no state: a rerun redoes this frame, image included
       rep.render_seconds += since(t1);
