@@ -12,7 +12,10 @@ if(SKBUILD)
   set(WG_BUILD_PYTHON ON)
 endif()
 set(WG_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
-set(WG_ARCH "x86-64-v3" CACHE STRING "Value of -march (x86-64-v3 = AVX2 + FMA; 'native' for this CPU)")
+# empty: the compiler's baseline x86-64, so that one binary runs on any x86-64 machine (the
+# noise kernels choose SSE4, AVX2 or AVX-512 at run time); 'native' or 'x86-64-v3' for a
+# machine-specific build
+set(WG_ARCH "" CACHE STRING "Value of -march (empty: baseline x86-64, SIMD dispatched at run time; 'native' for this CPU)")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

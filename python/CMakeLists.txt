@@ -7,9 +7,8 @@ find_package(nanobind CONFIG REQUIRED)
 
 nanobind_add_module(_worldgen NB_STATIC
   src/module.cpp src/errors.cpp src/noise.cpp src/model.cpp src/scene.cpp src/render.cpp src/sim.cpp)
-target_link_libraries(_worldgen PRIVATE wg_scene wg_sim wg_render wg_volume wg_model wg_noise wg_core wg_warnings wg_optimize)
-# nanobind's own headers are not ours to warn about
-target_compile_options(_worldgen PRIVATE -Wno-shadow -Wno-pedantic)
+target_link_libraries(_worldgen PRIVATE wg_scene wg_sim wg_render wg_volume wg_model wg_noise wg_core wg_optimize)
+# (not wg_warnings: nanobind's headers shadow their own members under -Wshadow)
 
 set(_stubs ${CMAKE_CURRENT_BINARY_DIR}/stubs)
 nanobind_add_stub(_worldgen_stub
