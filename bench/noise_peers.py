@@ -32,3 +32,20 @@ fbm.frequency = 1.0
 fbm.fractal_type = FractalType.FractalType_FBm
 fbm.fractal_octaves = 6
 print(f"FastNoiseLite fBm6       threads:1  {rate(fbm, 3) / 1e6:8.2f} M samples/s")
+
+# FastNoise2's GenUniformGrid3D work (bench/noise_bench.cpp's BM_Grid*): a 256³ uniform grid
+# at frequency 0.03, one z-slab of coordinates per call (FastNoiseLite has no grid call)
+g = 256
+jj, ii = np.meshgrid(np.arange(g, dtype=np.float32), np.arange(g, dtype=np.float32), indexing="ij")
+
+
+def grid_rate(noise):
+    t0 = time.perf_counter()
+    for k in range(g):
+        noise.gen_from_coords(np.stack([ii.ravel(), jj.ravel(), np.full(g * g, k, np.float32)]))
+    return g ** 3 / (time.perf_counter() - t0)
+
+
+for name, n in (("Perlin3D", perlin), ("fBm6", fbm)):
+    n.frequency = 0.03
+    print(f"FastNoiseLite grid256 {name:<8} threads:1  {grid_rate(n) / 1e6:8.2f} M samples/s")

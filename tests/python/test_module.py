@@ -347,3 +347,27 @@ def test_grid_noise_equals_pointwise_noise():
     ref = worldgen.noise.fractal3(fbm, xs, ys, zs, seed=5).reshape(2, 20, 2).transpose(2, 0, 1)
     assert np.abs(fg - ref).max() < 2e-5
     assert worldgen.noise.simd_target() in ("AVX3", "AVX3_DL", "AVX2", "SSE4")
+
+
+@pytest.mark.parametrize("simd", ["avx2", "avx512"])
+def test_noise_bit_for_bit_on_each_simd_path(simd):
+    """The library tool and the module, both forced onto one SIMD path by WG_SIMD, agree bit
+    for bit; the path is the one asked (AVX-512 only where the CPU has it)."""
+    code = textwrap.dedent(f"""
+        import sys, numpy as np, worldgen
+        sys.path.insert(0, {str(pathlib.Path(__file__).parent)!r})
+        from test_module import library_noise
+        rng = np.random.default_rng(4)
+        pts = rng.uniform(-50, 50, size=(37, 3)).astype(np.float32).astype(np.float64)
+        ref = np.array(library_noise(pts, 9))
+        x, y, z = (np.ascontiguousarray(pts[:, a]).astype(np.float32) for a in range(3))
+        assert np.array_equal(worldgen.noise.perlin3(x, y, z, seed=9).astype(np.float64), ref[:, 0])
+        f = worldgen.noise.fractal3(worldgen.noise.FractalParams(), x, y, z, seed=9)
+        assert np.array_equal(f.astype(np.float64), ref[:, 2])
+        print(worldgen.noise.simd_target())
+    """)
+    env = dict(os.environ, WG_SIMD=simd)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    has512 = "avx512f" in pathlib.Path("/proc/cpuinfo").read_text()
+    assert proc.stdout.split()[-1] == ("AVX3" if simd == "avx512" and has512 else "AVX2" if simd == "avx2" else proc.stdout.split()[-1])

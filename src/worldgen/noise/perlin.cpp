@@ -69,7 +69,8 @@ void Perlin::noise3_row(float x0, float dx, float y, float z, float* out, size_t
   float xs[kChunk], ys[kChunk], zs[kChunk];
   for (size_t c0 = 0; c0 < n; c0 += kChunk) {
     const size_t m = std::min(kChunk, n - c0);
-    for (size_t i = 0; i < m; ++i) xs[i] = std::fma(float(c0 + i), dx, x0), ys[i] = y, zs[i] = z;
+    perlin_row_coordinates(x0, dx, c0, xs, m);
+    for (size_t i = 0; i < m; ++i) ys[i] = y, zs[i] = z;
     noise3(xs, ys, zs, out + c0, m);
   }
 }

@@ -55,6 +55,10 @@ void perlin_noise3_simd(const int32_t* perm, const float* x, const float* y, con
 /// entries): the row's y and z work done once, four coefficients per lattice cell along x,
 /// then per sample the fade and three fused multiply-adds. Equals noise3 to ~1e-6.
 void perlin_noise3_row(const uint8_t* perm, float x0, float dx, float y, float z, float* out, size_t n);
+/// @brief out[i] = x0 + (first + i)·dx rounded once (a fused multiply-add), i < n: a row's
+/// coordinates exactly as perlin_noise3_row computes them, in SIMD (std::fma is a library
+/// call on baseline x86-64).
+void perlin_row_coordinates(float x0, float dx, size_t first, float* out, size_t n);
 /// @brief The SIMD target the batched kernels run on ("AVX3" is AVX-512, "AVX2", "SSE4"…),
 /// chosen at run time from what the CPU has; WG_SIMD = sse4 | avx2 | avx512 limits the choice.
 const char* simd_target();

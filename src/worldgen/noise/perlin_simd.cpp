@@ -144,6 +144,20 @@ void Row3Kernel(const float* a0, const float* a1, const float* b0, const float* 
   }
 }
 
+// x0 + (first + i)·dx for i < n, as Row3Kernel computes it (one fused multiply-add)
+void RowCoordinatesKernel(float x0, float dx, size_t first, float* out, size_t n) {
+  const DF df;
+  const size_t N = hn::Lanes(df);
+  const VF step = hn::Set(df, dx), start = hn::Set(df, x0), lanes = hn::Set(df, float(N));
+  VF idx = hn::Iota(df, float(first));
+  for (size_t i = 0; i < n; i += N) {
+    const VF x = hn::MulAdd(idx, step, start);
+    if (i + N <= n) hn::StoreU(x, df, out + i);
+    else hn::BlendedStore(x, hn::FirstN(df, n - i), df, out + i);
+    idx = hn::Add(idx, lanes);
+  }
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace wg::noise
 HWY_AFTER_NAMESPACE();
@@ -161,6 +175,7 @@ namespace wg::noise {
 HWY_EXPORT(Noise3Kernel);
 HWY_EXPORT(Noise2Kernel);
 HWY_EXPORT(Row3Kernel);
+HWY_EXPORT(RowCoordinatesKernel);
 
 namespace {
 
@@ -197,6 +212,11 @@ void perlin_noise3_simd(const int32_t* perm, const float* x, const float* y, con
 void perlin_noise2_simd(const int32_t* perm, const float* x, const float* y, float* out, size_t n, size_t& done) {
   choose_targets();
   HWY_DYNAMIC_DISPATCH(Noise2Kernel)(perm, x, y, out, n, done);
+}
+
+void perlin_row_coordinates(float x0, float dx, size_t first, float* out, size_t n) {
+  choose_targets();
+  HWY_DYNAMIC_DISPATCH(RowCoordinatesKernel)(x0, dx, first, out, n);
 }
 
 void perlin_noise3_row(const uint8_t* p, float x0, float dx, float y, float z, float* out, size_t n) {
