@@ -3,6 +3,9 @@
 find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
                 OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+# found again each time: an isolated `pip install .` brings nanobind from a folder that is gone
+# by the next configure
+unset(nanobind_DIR CACHE)
 find_package(nanobind CONFIG REQUIRED)
 
 nanobind_add_module(_worldgen NB_STATIC
