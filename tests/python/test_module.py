@@ -257,9 +257,14 @@ def test_render_cancelled_by_the_callback(tmp_path):
     scene = worldgen.Scene.from_dict(SMALL, file=str(tmp_path / "small.toml"))
     seen = []
 
+    first = []
+
     def after_first_pass(stage, fraction):
+        # a 96 × 64 pass takes milliseconds: a second into the sampling, passes are done
         seen.append((stage, fraction))
-        return stage.startswith("render") and fraction > 0
+        if stage.startswith("render") and not first:
+            first.append(time.perf_counter())
+        return bool(first) and time.perf_counter() - first[0] > 1.0
 
     t0 = time.perf_counter()
     img = worldgen.render(scene, width=96, height=64, spp=65536, progress=after_first_pass)
