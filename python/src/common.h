@@ -19,7 +19,10 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <fmt/format.h>
+
 #include <worldgen/core/math.h>
+#include <worldgen/core/parallel.h>
 #include <worldgen/core/progress.h>
 
 namespace nb = nanobind;
@@ -80,16 +83,14 @@ namespace wgpy {
 
 /// @brief A new C-contiguous numpy array owning `values`, of the given shape.
 template <typename T>
-nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& values, std::initializer_list<size_t> shape) {
-  auto* owned = new std::vector<T>(std::move(values));
-  nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
-  return nb::ndarray<nb::numpy, T>(owned->data(), shape.size(), shape.begin(), owner);
-}
-template <typename T>
 nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& values, const std::vector<size_t>& shape) {
   auto* owned = new std::vector<T>(std::move(values));
   nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
   return nb::ndarray<nb::numpy, T>(owned->data(), shape.size(), shape.data(), owner);
+}
+template <typename T>
+nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& values, std::initializer_list<size_t> shape) {
+  return to_numpy(std::move(values), std::vector<size_t>(shape));
 }
 
 /// @brief The shape of an input array, as a vector.
@@ -100,8 +101,28 @@ std::vector<size_t> shape_of(const A& a) {
   return s;
 }
 
-/// @brief Throws ValueError unless every array has the shape of the first.
-void require_same_shape(const char* what, std::initializer_list<std::vector<size_t>> shapes);
+/// @brief A C-contiguous input array of T on the CPU.
+template <typename T>
+using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
+
+/// @brief A new array of R shaped like the coordinate arrays (which must share one shape),
+/// filled by f(coordinate pointers, out, a, b) over index ranges [a, b) in parallel, the
+/// interpreter released.
+template <typename R, typename T, typename F>
+nb::ndarray<nb::numpy, R> map_points(const char* what, std::initializer_list<const In<T>*> coords, F&& f, size_t grain = 4096) {
+  const std::vector<size_t> shape = shape_of(**coords.begin());
+  std::vector<const T*> p;
+  for (const auto* c : coords) {
+    if (shape_of(*c) != shape) throw nb::value_error(fmt::format("{}: the coordinate arrays must have one shape", what).c_str());
+    p.push_back(c->data());
+  }
+  std::vector<R> out((*coords.begin())->size());
+  {
+    nb::gil_scoped_release release;
+    wg::parallel_for(out.size(), grain, [&](size_t a, size_t b) { f(p, out.data(), a, b); });
+  }
+  return to_numpy(std::move(out), shape);
+}
 
 /// @brief Runs `work(progress)` on a worker thread with the interpreter released. This
 /// thread waits, and every 50 ms (holding the interpreter) calls `callback(stage, fraction)`

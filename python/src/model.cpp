@@ -15,25 +15,14 @@ namespace wgpy {
 
 namespace {
 
-template <typename T>
-using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
-
-// f(i) → value for every point, in parallel, the interpreter released
+// f(i) → value for every point
 template <typename R, typename F>
 nb::ndarray<nb::numpy, R> over_points(const char* what, std::initializer_list<const In<double>*> coords, F&& f) {
-  std::vector<std::vector<size_t>> shapes;
-  for (const auto* c : coords) shapes.push_back(shape_of(*c));
-  for (const auto& s : shapes)
-    if (s != shapes[0]) throw nb::value_error(fmt::format("{}: the coordinate arrays must have one shape", what).c_str());
-  const size_t n = (*coords.begin())->size();
-  std::vector<R> out(n);
-  {
-    nb::gil_scoped_release release;
-    wg::parallel_for(n, 1024, [&](size_t a, size_t b) {
-      for (size_t i = a; i < b; ++i) out[i] = R(f(i));
-    });
-  }
-  return to_numpy(std::move(out), shapes[0]);
+  return map_points<R, double>(
+      what, coords, [&](const auto&, R* out, size_t a, size_t b) {
+        for (size_t i = a; i < b; ++i) out[i] = R(f(i));
+      },
+      1024);
 }
 
 }  // namespace

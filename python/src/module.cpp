@@ -2,18 +2,6 @@
 // render, sim), each forwarding to the C++ library.
 #include "common.h"
 
-#include <fmt/format.h>
-
-namespace wgpy {
-
-void require_same_shape(const char* what, std::initializer_list<std::vector<size_t>> shapes) {
-  const std::vector<size_t>& first = *shapes.begin();
-  for (const auto& s : shapes)
-    if (s != first) throw nb::value_error(fmt::format("{}: the arrays must have one shape", what).c_str());
-}
-
-}  // namespace wgpy
-
 NB_MODULE(_worldgen, m) {
   m.doc() = "World Generator: natural environments as sparse voxel volumes, rendered and simulated";
   wgpy::bind_errors(m);

@@ -15,28 +15,6 @@ namespace wgpy {
 
 namespace {
 
-template <typename T>
-using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
-
-constexpr size_t kGrain = 4096;
-
-template <typename T, typename F>
-nb::ndarray<nb::numpy, T> map_points(const char* what, std::initializer_list<const In<T>*> coords, F&& f) {
-  std::vector<std::vector<size_t>> shapes;
-  for (const auto* c : coords) shapes.push_back(shape_of(*c));
-  for (const auto& s : shapes)
-    if (s != shapes[0]) throw nb::value_error(fmt::format("{}: the coordinate arrays must have one shape", what).c_str());
-  const size_t n = (*coords.begin())->size();
-  std::vector<T> out(n);
-  std::vector<const T*> p;
-  for (const auto* c : coords) p.push_back(c->data());
-  {
-    nb::gil_scoped_release release;
-    wg::parallel_for(n, kGrain, [&](size_t a, size_t b) { f(p, out.data(), a, b); });
-  }
-  return to_numpy(std::move(out), shapes[0]);
-}
-
 wg::noise::FractalKind kind_of(const std::string& name) {
   wg::noise::FractalKind k;
   if (!wg::noise::parse_fractal_kind(name, k))
@@ -54,7 +32,7 @@ void bind_noise(nb::module_& m) {
       "perlin3",
       [](const In<float>& x, const In<float>& y, const In<float>& z, uint64_t seed) {
         const Perlin perlin(seed);
-        return map_points<float>("perlin3", {&x, &y, &z}, [&](const auto& p, float* out, size_t a, size_t b) {
+        return map_points<float, float>("perlin3", {&x, &y, &z}, [&](const auto& p, float* out, size_t a, size_t b) {
           perlin.noise3(p[0] + a, p[1] + a, p[2] + a, out + a, b - a);
         });
       },
@@ -65,7 +43,7 @@ void bind_noise(nb::module_& m) {
       "perlin3",
       [](const In<double>& x, const In<double>& y, const In<double>& z, uint64_t seed) {
         const Perlin perlin(seed);
-        return map_points<double>("perlin3", {&x, &y, &z}, [&](const auto& p, double* out, size_t a, size_t b) {
+        return map_points<double, double>("perlin3", {&x, &y, &z}, [&](const auto& p, double* out, size_t a, size_t b) {
           for (size_t i = a; i < b; ++i) out[i] = perlin.noise3(p[0][i], p[1][i], p[2][i]);
         });
       },
@@ -74,7 +52,7 @@ void bind_noise(nb::module_& m) {
       "perlin2",
       [](const In<float>& x, const In<float>& y, uint64_t seed) {
         const Perlin perlin(seed);
-        return map_points<float>("perlin2", {&x, &y}, [&](const auto& p, float* out, size_t a, size_t b) {
+        return map_points<float, float>("perlin2", {&x, &y}, [&](const auto& p, float* out, size_t a, size_t b) {
           perlin.noise2(p[0] + a, p[1] + a, out + a, b - a);
         });
       },
@@ -83,7 +61,7 @@ void bind_noise(nb::module_& m) {
       "perlin2",
       [](const In<double>& x, const In<double>& y, uint64_t seed) {
         const Perlin perlin(seed);
-        return map_points<double>("perlin2", {&x, &y}, [&](const auto& p, double* out, size_t a, size_t b) {
+        return map_points<double, double>("perlin2", {&x, &y}, [&](const auto& p, double* out, size_t a, size_t b) {
           for (size_t i = a; i < b; ++i) out[i] = perlin.noise2(p[0][i], p[1][i]);
         });
       },
@@ -93,7 +71,7 @@ void bind_noise(nb::module_& m) {
       [](const In<float>& x, const In<float>& y, const In<float>& z, int octaves, uint64_t seed) {
         wg::require_range("octaves", octaves, 1, 16);
         const Perlin perlin(seed);
-        return map_points<float>("turbulence", {&x, &y, &z}, [&](const auto& p, float* out, size_t a, size_t b) {
+        return map_points<float, float>("turbulence", {&x, &y, &z}, [&](const auto& p, float* out, size_t a, size_t b) {
           for (size_t i = a; i < b; ++i) out[i] = wg::noise::turbulence(perlin, wg::Vec3f(p[0][i], p[1][i], p[2][i]), octaves);
         });
       },
@@ -168,7 +146,7 @@ void bind_noise(nb::module_& m) {
         const wg::noise::Fractal f(params, seed);
         if (g && shape_of(*g) != shape_of(x)) throw nb::value_error("fractal3: g must have the coordinates' shape");
         const float* gp = g ? g->data() : nullptr;
-        return map_points<float>("fractal3", {&x, &y, &z}, [&](const auto& p, float* out, size_t a, size_t b) {
+        return map_points<float, float>("fractal3", {&x, &y, &z}, [&](const auto& p, float* out, size_t a, size_t b) {
           f.eval3(p[0] + a, p[1] + a, p[2] + a, gp ? gp + a : nullptr, out + a, b - a);
         });
       },
@@ -181,7 +159,7 @@ void bind_noise(nb::module_& m) {
         const wg::noise::Fractal f(params, seed);
         if (g && shape_of(*g) != shape_of(x)) throw nb::value_error("fractal2: g must have the coordinates' shape");
         const float* gp = g ? g->data() : nullptr;
-        return map_points<float>("fractal2", {&x, &y}, [&](const auto& p, float* out, size_t a, size_t b) {
+        return map_points<float, float>("fractal2", {&x, &y}, [&](const auto& p, float* out, size_t a, size_t b) {
           f.eval2(p[0] + a, p[1] + a, gp ? gp + a : nullptr, out + a, b - a);
         });
       },

@@ -25,21 +25,19 @@ std::optional<io::Georeference> terrain_georeference(const std::vector<VolumeIns
 }
 
 std::optional<io::Georeference> terrain_georeference(const VolumeInstance& inst, const Vec3d& origin, double spacing) {
-  {
-    const auto* td = std::get_if<TerrainDesc>(&inst.desc->params);
-    if (!td || td->heightmap.empty() || !inst.terrain) return std::nullopt;
-    auto g = io::read_georeference(td->heightmap);
-    if (!g || g->width <= 0 || g->height <= 0) return std::nullopt;
-    const Box3d terrain = inst.terrain->params().box;  // fit = "dem" already applied
-    // geo units per metre along the scene's x (columns) and z (rows)
-    const double sx = g->width * g->transform[1] / terrain.extent().x, sz = g->height * g->transform[5] / terrain.extent().z;
-    const double rx = g->width * g->transform[4] / terrain.extent().x, rz = g->height * g->transform[2] / terrain.extent().z;
-    const double ox = origin.x - terrain.lo.x, oz = origin.z - terrain.lo.z;
-    io::Georeference out = *g;
-    out.transform = {g->transform[0] + ox * sx + oz * rz, spacing * sx, spacing * rz, g->transform[3] + ox * rx + oz * sz, spacing * rx,
-                     spacing * sz};
-    return out;
-  }
+  const auto* td = std::get_if<TerrainDesc>(&inst.desc->params);
+  if (!td || td->heightmap.empty() || !inst.terrain) return std::nullopt;
+  auto g = io::read_georeference(td->heightmap);
+  if (!g || g->width <= 0 || g->height <= 0) return std::nullopt;
+  const Box3d terrain = inst.terrain->params().box;  // fit = "dem" already applied
+  // geo units per metre along the scene's x (columns) and z (rows)
+  const double sx = g->width * g->transform[1] / terrain.extent().x, sz = g->height * g->transform[5] / terrain.extent().z;
+  const double rx = g->width * g->transform[4] / terrain.extent().x, rz = g->height * g->transform[2] / terrain.extent().z;
+  const double ox = origin.x - terrain.lo.x, oz = origin.z - terrain.lo.z;
+  io::Georeference out = *g;
+  out.transform = {g->transform[0] + ox * sx + oz * rz, spacing * sx, spacing * rz, g->transform[3] + ox * rx + oz * sz, spacing * rx,
+                   spacing * sz};
+  return out;
 }
 
 namespace {
