@@ -182,3 +182,25 @@ def test_blender_sees_the_terrain_standing_upright(builds, tmp_path):
     px = read_png(png).astype(float)
     h = px.shape[0]
     assert px[h // 2:].mean() > px[:h // 8].mean() + 5
+
+
+@pytest.mark.parametrize("table,key,message", [
+    ('up_axis = "x"', "export.up_axis", 'must be one of "y", "z", got "x"'),
+    ("nanovdb = 3", "export.nanovdb", "must be true or false"),
+    ('upaxis = "z"', "export.upaxis", 'unknown key (did you mean "up_axis"?)'),
+])
+def test_bad_export_keys_exit_2_naming_them(tmp_path, table, key, message):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(f"[export]\n{table}\n")
+    proc = run("build", scene, "--out", tmp_path / "out")
+    assert proc.returncode == 2
+    assert f"{scene}: {key}: {message}" in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_up_axis_flag_is_refused(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text("[world]\nseed = 1\n")
+    proc = run("build", scene, "--out", tmp_path / "out", "--up-axis", "x")
+    assert proc.returncode == 2 and "--up-axis" in proc.stderr and "{y,z}" in proc.stderr
+    assert not (tmp_path / "out").exists()
