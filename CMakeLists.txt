@@ -11,6 +11,7 @@ if(SKBUILD)
   # nothing already built is built again
   set(WG_BUILD_PYTHON ON)
 endif()
+option(WG_FUZZ "Build the libFuzzer targets in fuzz/ (clang; the libraries instrumented for coverage) and the unit tests, no CLI, benchmarks or Python" OFF)
 set(WG_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 # empty: the compiler's baseline x86-64, so that one binary runs on any x86-64 machine (the
 # noise kernels choose SSE4, AVX2 or AVX-512 at run time); 'native' or 'x86-64-v3' for a
@@ -38,7 +39,18 @@ include(cmake/WorldgenFlags.cmake)
 include(cmake/WorldgenDeps.cmake)
 
 enable_testing()
+if(WG_FUZZ)
+  # a fuzzing build is the libraries, the fuzz targets and (WG_BUILD_TESTS) the unit tests,
+  # which scripts/sanitize.sh runs under the same ASan + UBSan
+  set(WG_BUILD_CLI OFF)
+  set(WG_BUILD_BENCH OFF)
+  set(WG_BUILD_PYTHON OFF)
+  target_compile_options(wg_optimize INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 add_subdirectory(src/worldgen)
+if(WG_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 if(WG_BUILD_CLI)
   add_subdirectory(apps/cli)
 endif()

@@ -20,12 +20,18 @@ find_package(hwy REQUIRED)
 # the weather model's pressure solver: HYPRE's structured-grid multigrid (PFMG) preconditioning
 # its conjugate gradients, on one MPI rank and one OpenMP thread (Debian's libhypre-dev)
 find_package(MPI REQUIRED COMPONENTS C)
-find_package(OpenMP REQUIRED COMPONENTS C)
+# (optional: clang has no OpenMP runtime without libomp; Debian's HYPRE does not use threads
+# of its own, the call only holds any OpenMP beneath it to one thread)
+find_package(OpenMP COMPONENTS C)
 find_path(HYPRE_INCLUDE_DIR HYPRE_struct_ls.h PATH_SUFFIXES hypre REQUIRED)
 find_library(HYPRE_LIBRARY HYPRE REQUIRED)
 add_library(hypre::hypre INTERFACE IMPORTED)
 target_include_directories(hypre::hypre INTERFACE ${HYPRE_INCLUDE_DIR})
-target_link_libraries(hypre::hypre INTERFACE ${HYPRE_LIBRARY} MPI::MPI_C OpenMP::OpenMP_C)
+target_link_libraries(hypre::hypre INTERFACE ${HYPRE_LIBRARY} MPI::MPI_C)
+if(OpenMP_C_FOUND)
+  target_link_libraries(hypre::hypre INTERFACE OpenMP::OpenMP_C)
+  target_compile_definitions(hypre::hypre INTERFACE WG_HAVE_OPENMP=1)
+endif()
 # Debian's OpenImageIOConfig.cmake names a missing opencv4 include dir; pkg-config works.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 # glTF 2.0 out (terrain .glb): Debian's tinygltf, the header plus its compiled library

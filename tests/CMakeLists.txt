@@ -22,3 +22,7 @@ foreach(simd avx2 avx512)
   add_test(NAME unit_simd_${simd} COMMAND worldgen_tests --gtest_brief=1)
   set_tests_properties(unit_simd_${simd} PROPERTIES ENVIRONMENT WG_SIMD=${simd} LABELS unit)
 endforeach()
+
+# OpenVDB's own reader in-process, for the regression inputs of the isolated .vdb reader
+add_executable(wg_vdb_inprocess tools/vdb_inprocess.cpp)
+target_link_libraries(wg_vdb_inprocess PRIVATE OpenVDB::openvdb Imath::Imath TBB::tbb wg_warnings)

@@ -18,7 +18,7 @@ ALLOWED = {
     "scene": {"core", "noise", "model", "volume", "geometry", "io", "render", "sim", "scene"},
 }
 # OpenVDB headers stay in these translation units (and tests): they cost seconds each to compile
-OPENVDB_OK = {"volume/bake.cpp", "volume/vdb_field.cpp", "volume/render_volume.cpp", "volume/grids_impl.h", "io/vdb_io.cpp"}
+OPENVDB_OK = {"volume/bake.cpp", "volume/vdb_field.cpp", "volume/vdb_isolated.cpp", "volume/render_volume.cpp", "volume/grids_impl.h", "io/vdb_io.cpp"}
 
 root = pathlib.Path(__file__).resolve().parents[1] / "src" / "worldgen"
 bad = []

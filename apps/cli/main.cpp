@@ -9,6 +9,7 @@
 
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
+#include <worldgen/core/message.h>
 #include <worldgen/core/parallel.h>
 #include <worldgen/io/vdb_io.h>
 #include <worldgen/scene/build.h>
@@ -32,7 +33,7 @@ void attach(Options& opt, wg::cli::ProgressBar& bar, std::FILE* log_to) {
   opt.progress.cancelled = [] { return g_interrupted != 0; };
   opt.log = [&bar, log_to](const std::string& line) {
     bar.finish_line();
-    fmt::print(log_to, "{}\n", line);
+    fmt::print(log_to, "{}\n", wg::printable(line));
   };
 }
 
@@ -211,10 +212,10 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "\nworldgen: interrupted; nothing was written\n");
     return 1;
   } catch (const wg::InputError& e) {
-    fmt::print(stderr, "\nworldgen: error: {}\n", e.what());
+    fmt::print(stderr, "\nworldgen: error: {}\n", wg::printable(e.what()));
     return 2;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "\nworldgen: internal error: {}\n", e.what());
+    fmt::print(stderr, "\nworldgen: internal error: {}\n", wg::printable(e.what()));
     return 1;
   }
   return 1;

@@ -3,6 +3,7 @@
 #include "common.h"
 
 #include <worldgen/core/error.h>
+#include <worldgen/core/message.h>
 #include <worldgen/core/param_error.h>
 
 namespace wgpy {
@@ -13,7 +14,14 @@ PyObject* g_input_error = nullptr;
 PyObject* g_budget_error = nullptr;
 PyObject* g_cancelled = nullptr;
 
-void raise(PyObject* type, const char* message, const std::string* file, const std::string* key) {
+void raise(PyObject* type, const char* what, const std::string* file, const std::string* key) {
+  // bounded and valid UTF-8 whatever the input was (core/message.h)
+  const std::string text = wg::printable(what);
+  const char* message = text.c_str();
+  const std::string file_text = file ? wg::quote(*file, wg::kMessageMax) : std::string();
+  const std::string key_text = key ? wg::quote(*key, wg::kMessageMax) : std::string();
+  file = file ? &file_text : nullptr;
+  key = key ? &key_text : nullptr;
   nb::object inst = nb::steal(PyObject_CallFunction(type, "s", message));
   if (!inst.is_valid()) return;  // the call's own error stands
   nb::setattr(inst, "message", nb::str(message));

@@ -21,7 +21,7 @@ endfunction()
 
 wg_library(core
   LAYERS core
-  SOURCES core/error.cpp core/atomic_file.cpp core/parallel.cpp
+  SOURCES core/error.cpp core/message.cpp core/atomic_file.cpp core/parallel.cpp
   PUBLIC fmt::fmt
   PRIVATE TBB::tbb)
 wg_library(noise
@@ -35,7 +35,7 @@ wg_library(model
   PUBLIC wg_noise wg_core)
 wg_library(volume
   LAYERS core noise model volume
-  SOURCES volume/bake.cpp volume/vdb_field.cpp volume/render_volume.cpp
+  SOURCES volume/bake.cpp volume/vdb_field.cpp volume/vdb_isolated.cpp volume/render_volume.cpp
   PUBLIC wg_model wg_core
   PRIVATE OpenVDB::openvdb Imath::Imath TBB::tbb)
 wg_library(io

@@ -1,5 +1,6 @@
 // Atomic output: write to a temporary file beside the target, then rename over it, so a
-// reader never sees a half-written file and a failure leaves nothing behind.
+// reader never sees a half-written file and a failure leaves nothing behind — a killed
+// process included (docs/decisions.md 57).
 #pragma once
 
 #include <filesystem>
@@ -27,6 +28,13 @@ class AtomicFile {
   std::filesystem::path m_target, m_temp;
   bool m_committed = false;
 };
+
+/// @brief A staging folder of files this process is writing: should the process end before
+/// release_temporary_folder(folder) — a crash, kill -9 — the folder's files and the folder
+/// are removed (by the janitor process, atomic_file.cpp). AtomicFile's temporaries are
+/// covered the same way without a call.
+void adopt_temporary_folder(const std::filesystem::path& folder);
+void release_temporary_folder(const std::filesystem::path& folder);
 
 /// @brief Write a whole string to `target` atomically.
 void write_file_atomic(const std::filesystem::path& target, const std::string& contents);

@@ -9,6 +9,7 @@
 
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
+#include <worldgen/core/message.h>
 #include <worldgen/core/math.h>
 
 namespace wg::io {
@@ -25,14 +26,28 @@ std::string lower_ext(const fs::path& p) {
 
 bool is_image_ext(const std::string& e) { return e == ".png" || e == ".exr" || e == ".jpg" || e == ".jpeg" || e == ".hdr"; }
 
+// Height maps beyond this many texels (a 16384 × 16384 DEM tile, 1 GiB of floats) are
+// refused before they are read: a header that claims more is corrupt or more than a scene
+// can use (docs/decisions.md 55).
+constexpr uint64_t kMaxTexels = uint64_t(1) << 28;
+
+void check_size(const fs::path& path, int64_t width, int64_t height, int64_t channels) {
+  if (width <= 0 || height <= 0 || channels <= 0)
+    throw InputError(fmt::format("{}: the image claims {} × {} texels × {} channels", path.string(), width, height, channels));
+  if (uint64_t(width) * uint64_t(height) > kMaxTexels || uint64_t(channels) > 64)
+    throw InputError(fmt::format("{}: {} × {} texels ({} channels) is too large or corrupt: at most {} texels are read", path.string(),
+                                 width, height, channels, kMaxTexels));
+}
+
 struct GdalCloser {
   void operator()(GDALDataset* d) const { GDALClose(d); }
 };
 
 model::HeightMap read_with_oiio(const fs::path& path) {
   auto in = OIIO::ImageInput::open(path.string());
-  if (!in) throw InputError(fmt::format("{}: cannot read image: {}", path.string(), OIIO::geterror()));
+  if (!in) throw InputError(fmt::format("{}: cannot read image: {}", path.string(), quote(OIIO::geterror())));
   const OIIO::ImageSpec& spec = in->spec();
+  check_size(path, spec.width, spec.height, spec.nchannels);
   model::HeightMap m;
   m.width = spec.width;
   m.height = spec.height;
@@ -42,7 +57,7 @@ model::HeightMap read_with_oiio(const fs::path& path) {
   // first channel as float; OIIO normalises integer formats to [0, 1]
   std::vector<float> px(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
-    throw InputError(fmt::format("{}: cannot decode image: {}", path.string(), in->geterror()));
+    throw InputError(fmt::format("{}: cannot decode image: {}", path.string(), quote(in->geterror())));
   m.texels.resize(size_t(spec.width) * size_t(spec.height));
   for (size_t n = 0; n < m.texels.size(); ++n) m.texels[n] = px[n * size_t(spec.nchannels)];
   return m;
@@ -52,6 +67,7 @@ model::HeightMap read_with_gdal(const fs::path& path, GDALDataset* ds) {
   model::HeightMap m;
   m.width = ds->GetRasterXSize();
   m.height = ds->GetRasterYSize();
+  check_size(path, m.width, m.height, 1);
   m.source = path.string();
   m.metres = true;
   GDALRasterBand* band = ds->GetRasterBand(1);
@@ -103,13 +119,15 @@ void register_gdal() {
 }
 }  // namespace
 
-model::HeightMap read_heightmap(const fs::path& path) {
+namespace {
+
+model::HeightMap read_heightmap_unguarded(const fs::path& path) {
   if (!fs::exists(path)) throw InputError(fmt::format("{}: no such file", path.string()));
   const std::string ext = lower_ext(path);
   if (is_image_ext(ext)) return read_with_oiio(path);
   register_gdal();
   std::unique_ptr<GDALDataset, GdalCloser> ds(GDALDataset::Open(path.string().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
-  if (!ds) throw InputError(fmt::format("{}: not a raster GDAL can read: {}", path.string(), CPLGetLastErrorMsg()));
+  if (!ds) throw InputError(fmt::format("{}: not a raster GDAL can read: {}", path.string(), quote(CPLGetLastErrorMsg())));
   double gt[6];
   const bool georef = ds->GetGeoTransform(gt) == CE_None || ds->GetSpatialRef() != nullptr;
   if ((ext == ".tif" || ext == ".tiff") && !georef) {
@@ -117,6 +135,16 @@ model::HeightMap read_heightmap(const fs::path& path) {
     return read_with_oiio(path);  // a plain image: integer data normalised to [0, 1]
   }
   return read_with_gdal(path, ds.get());
+}
+
+}  // namespace
+
+model::HeightMap read_heightmap(const fs::path& path) {
+  try {
+    return read_heightmap_unguarded(path);
+  } catch (const std::bad_alloc&) {
+    throw InputError(fmt::format("{}: too large or corrupt (out of memory while reading it)", path.string()));
+  }
 }
 
 std::optional<Georeference> read_georeference(const fs::path& path) {

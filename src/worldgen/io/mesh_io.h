@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <worldgen/core/mesh.h>
@@ -38,5 +39,10 @@ void write_points_ply(const std::filesystem::path& path, const PointCloud& point
 /// index lists, polygons fanned) or `.obj` (v, vn, f with any of v, v/t, v//n, v/t/n;
 /// negative indices). Throws InputError naming the file and the line or element on bad data.
 TriangleMesh read_mesh(const std::filesystem::path& path);
+
+enum class MeshFormat { Ply, Obj };
+
+/// @brief The same from bytes in memory; `name` is what messages call the source.
+TriangleMesh parse_mesh(std::string_view bytes, MeshFormat format, const std::string& name);
 
 }  // namespace wg::io

@@ -68,5 +68,67 @@ TEST(MeshIo, BadMeshesNameTheFile) {
   EXPECT_THROW(read_mesh(fs::temp_directory_path() / "m.stl"), InputError);
 }
 
+// What the mutated inputs of issue 10 hit: every one a message naming the source and the
+// line (ASCII) or element (binary), never std::stoll's exception, an allocation the file
+// cannot back, or a float conversion out of range.
+void expect_error(std::string_view bytes, MeshFormat f, std::string_view says) {
+  try {
+    parse_mesh(bytes, f, "hostile.mesh");
+    ADD_FAILURE() << "no error for: " << bytes.substr(0, 80);
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_EQ(w.rfind("hostile.mesh: ", 0), 0u) << w;
+    EXPECT_NE(w.find(says), std::string::npos) << w;
+    EXPECT_LE(w.size(), 600u);
+  }
+}
+
+TEST(MeshIo, HostileObjFaces) {
+  const std::string v = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  expect_error(v + "f 1//- 2 3\n", MeshFormat::Obj, "line 4: bad face index '1//-'");
+  expect_error(v + "f 1/2/x 2 3\n", MeshFormat::Obj, "line 4: bad face index '1/2/x'");
+  expect_error(v + "f 1 2 99999999999999999999999\n", MeshFormat::Obj, "line 4: bad face index");
+  expect_error(v + "f 1/1 2 3\n", MeshFormat::Obj, "texture coordinate index 1 out of range");
+  expect_error(v + "f 1 2 -4\n", MeshFormat::Obj, "vertex index -4 out of range");
+  expect_error(v + "f 1/2/3/4 2 3\n", MeshFormat::Obj, "bad face index");
+  expect_error("v 0 0 1e39\n", MeshFormat::Obj, "line 1: coordinate 1e+39 is outside the range of a 32-bit float");
+  expect_error("v 0 nan 0\n", MeshFormat::Obj, "'nan' is not a number");
+  expect_error("v 0 0\n", MeshFormat::Obj, "line 1: bad vertex");
+  // control characters of a token are escaped, a long one is cut
+  expect_error(v + "f \x1b[2J 2 3\n", MeshFormat::Obj, "'\\x1b[2J'");
+  expect_error(v + "f " + std::string(100000, '7') + "x 2 3\n", MeshFormat::Obj, "more bytes)");
+  // and a good one with every corner form and negative indices still reads
+  const TriangleMesh m = parse_mesh(v + "vt 0 0\nvn 0 0 1\nf 1/1/1 2//1 -1/1\n", MeshFormat::Obj, "ok.obj");
+  EXPECT_EQ(m.indices, (std::vector<uint32_t>{0, 1, 2}));
+  ASSERT_EQ(m.normals.size(), 3u);
+  EXPECT_EQ(m.normals[0].z, 1.0f);
+}
+
+TEST(MeshIo, HostilePlyCountsAndValues) {
+  const std::string ascii = "ply\nformat ascii 1.0\n";
+  // a count the file cannot hold is refused before it is allocated
+  expect_error(ascii + "element vertex 4000000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n",
+               MeshFormat::Ply, "element 'vertex' claims 4000000000000 records");
+  expect_error(ascii + "element vertex -1\nend_header\n", MeshFormat::Ply, "line 3: element 'vertex' needs a count");
+  expect_error(ascii + "element vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"
+                       "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n200 0 1 2\n",
+               MeshFormat::Ply, "a list of 200 values");
+  expect_error(ascii + "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 zz\n",
+               MeshFormat::Ply, "line 8: 'zz' is not a number");
+  expect_error(ascii + "element vertex 1\nproperty flaot x\nend_header\n", MeshFormat::Ply, "line 4: unknown PLY property type 'flaot'");
+  expect_error(ascii + "element junk 1000\nend_header\n", MeshFormat::Ply, "has 1000 records but no properties");
+  expect_error(ascii + "element vertex 1\n", MeshFormat::Ply, "no end_header");
+  expect_error("ply\nformat binary_big_endian 1.0\nend_header\n", MeshFormat::Ply, "'binary_big_endian' is not supported");
+  // binary: a face index that is not one, a file that ends inside a record
+  std::string bin = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                    "element face 1\nproperty list uchar float vertex_indices\nend_header\n";
+  std::string body(36, '\0');
+  const unsigned char n = 3;
+  const float idx[3] = {0.0f, 1.5f, 2.0f};
+  std::string face(reinterpret_cast<const char*>(&n), 1);
+  face.append(reinterpret_cast<const char*>(idx), sizeof idx);
+  expect_error(bin + body + face, MeshFormat::Ply, "element 'face' 0: face index 1.5 is not a vertex index");
+  expect_error(bin + body.substr(0, 30), MeshFormat::Ply, "element 'vertex' claims 3 records, more than the file's 30 bytes");
+}
 }  // namespace
 }  // namespace wg::io

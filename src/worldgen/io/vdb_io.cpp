@@ -12,6 +12,7 @@
 
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
+#include <worldgen/core/message.h>
 #include <worldgen/core/rng.h>
 #include <worldgen/volume/grids_impl.h>
 
@@ -167,34 +168,28 @@ void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vect
 }
 
 std::string describe_vdb(const fs::path& path) {
-  volume::ensure_openvdb();
-  if (!fs::exists(path)) throw InputError(fmt::format("{}: no such file", path.string()));
+  // a file to describe is anyone's: read in a child process, 8 GiB at most in memory
+  const volume::UntrustedVdb file = volume::read_untrusted_vdb(path, nullptr, uint64_t(8) << 30);
   std::ostringstream os;
-  try {
-    openvdb::io::File in(path.string());
-    in.open();
-    os << path.string() << " (OpenVDB file format " << in.version() << ")\n";
-    const auto meta = in.getMetadata();
+  {
+    os << path.string() << " (OpenVDB file format " << file.version << ")\n";
+    const auto& meta = file.meta;
     for (auto it = meta->beginMeta(); it != meta->endMeta(); ++it) {
       std::string value = it->second->str();
       for (auto& c : value)
         if (c == '\n') c = ',';
-      os << "  meta " << it->first << " = " << value << "\n";
+      os << "  meta " << quote(it->first, 100) << " = " << quote(value) << "\n";
     }
-    for (auto nameIter = in.beginName(); nameIter != in.endName(); ++nameIter) {
-      openvdb::GridBase::Ptr grid = in.readGrid(nameIter.gridName());
+    for (const openvdb::GridBase::Ptr& grid : file.grids) {
       const auto bbox = grid->evalActiveVoxelBoundingBox();
       const auto& xf = grid->transform();
       const openvdb::Vec3d vs = xf.voxelSize();
       const openvdb::Vec3d o = xf.indexToWorld(openvdb::Vec3d(0, 0, 0));
-      os << "  grid '" << grid->getName() << "' " << grid->valueType() << " class "
+      os << "  grid '" << quote(grid->getName(), 100) << "' " << grid->valueType() << " class "
          << openvdb::GridBase::gridClassToString(grid->getGridClass()) << ": " << grid->activeVoxelCount()
          << " active voxels, index bbox " << bbox.min() << " .. " << bbox.max() << ", voxel " << vs[0]
          << " m, voxel (0,0,0) centre at " << o << ", " << grid->memUsage() / 1024 << " KiB in memory\n";
     }
-    in.close();
-  } catch (const openvdb::Exception& e) {
-    throw InputError(fmt::format("{}: not a readable OpenVDB file: {}", path.string(), e.what()));
   }
   return os.str();
 }

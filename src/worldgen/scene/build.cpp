@@ -62,6 +62,7 @@ struct FieldMaker {
   const std::string& file;
   const VolumeDesc& v;
   VolumeInstance& inst;
+  uint64_t budget_bytes = 0;  // world.memory_budget_mib
 
   void operator()(const TerrainDesc& d) {
     model::HeightMap map;
@@ -95,8 +96,10 @@ struct FieldMaker {
   void operator()(const model::CumulusParams& p) { inst.field = std::make_unique<model::Cumulus>(p); }
   void operator()(const model::ConstantParams& p) { inst.field = std::make_unique<model::Constant>(p); }
   void operator()(const AirMassDesc&) {}  // not baked: instantiate() skips air masses
-  void operator()(const volume::VdbFieldParams& p) {
+  void operator()(const volume::VdbFieldParams& params) {
     try {
+      volume::VdbFieldParams p = params;
+      p.memory_budget = budget_bytes;
       inst.field = volume::load_vdb_field(p);
     } catch (const InputError& e) {
       throw KeyError(file, v.key + ".file", e.what());
@@ -133,7 +136,7 @@ std::vector<VolumeInstance> instantiate(const Scene& scene) {
     VolumeInstance inst;
     inst.desc = v;
     inst.lattice = volume::Lattice::fit(v->box, v->voxel_size);
-    std::visit(FieldMaker{scene.file.string(), *v, inst}, v->params);
+    std::visit(FieldMaker{scene.file.string(), *v, inst, scene.world.memory_budget_mib * kMiB}, v->params);
     // classifying the blocks costs 13 bytes per 8³ block: refuse lattices whose classification
     // alone would break the budget, before allocating it
     const double blocks = double(inst.lattice.voxel_count()) / double(model::kBlockVoxels);
@@ -195,9 +198,11 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
     ~Cleanup() {
       std::error_code ec;
       fs::remove_all(staging, ec);
+      release_temporary_folder(staging);
       if (!done && !existed) fs::remove(out, ec);  // only removes it if empty
     }
   } cleanup{staging, out, existed};
+  adopt_temporary_folder(staging);  // before it exists: a kill -9 from here on leaves nothing
   fs::create_directories(staging);
 
   io::VdbFileInfo info;

@@ -7,6 +7,7 @@
 #include <regex>
 #include <sstream>
 
+#include <worldgen/core/message.h>
 #include <worldgen/core/rng.h>
 #include <worldgen/render/solar_position.h>
 #include <worldgen/scene/scene_parse.h>
@@ -369,7 +370,7 @@ Scene parse_scene(const std::string& text, const fs::path& file) {
     root = toml::parse(text, fname);
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
-    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", fname, b.line, b.column, e.description()));
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", fname, b.line, b.column, quote(e.description())));
   }
   Scene scene;
   scene.file = file;

@@ -452,6 +452,8 @@ std::optional<SavedState> read_state(const fs::path& path, uint64_t key, sim::Mo
   std::memcpy(&f, bytes.data() + 16, 8);
   std::memcpy(&t, bytes.data() + 24, 8);
   if (magic != kStateMagic) throw InputError(fmt::format("{}: not a simulation state; remove it or pass --restart", path.string()));
+  if (f < 0 || f > 100'000'000 || !std::isfinite(t) || t < 0)
+    throw InputError(fmt::format("{}: a corrupt simulation state (frame {}, time {}); remove it or pass --restart", path.string(), f, t));
   if (k != key)
     throw InputError(fmt::format("{}: the state of a run of another scene (or of this scene before it changed); pass --restart "
                                  "to start over, or use another --out",

@@ -11,7 +11,9 @@
 #define OMPI_SKIP_MPICXX 1  // the C interface only
 #include <HYPRE_struct_ls.h>
 #include <mpi.h>
+#ifdef WG_HAVE_OPENMP
 #include <omp.h>
+#endif
 
 namespace wg::sim {
 
@@ -32,7 +34,9 @@ void ensure_hypre() {
         if (!done) MPI_Finalize();
       });
     }
+#ifdef WG_HAVE_OPENMP
     omp_set_num_threads(1);
+#endif
     HYPRE_Init();
   });
 }

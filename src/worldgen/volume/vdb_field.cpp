@@ -1,9 +1,9 @@
 #include <worldgen/volume/vdb_field.h>
 
-#include <openvdb/io/File.h>
 #include <openvdb/tools/Interpolation.h>
 
 #include <worldgen/core/error.h>
+#include <worldgen/core/message.h>
 #include <worldgen/volume/grids_impl.h>
 
 namespace wg::volume {
@@ -59,23 +59,10 @@ class VdbField final : public model::Field {
 }  // namespace
 
 std::unique_ptr<model::Field> load_vdb_field(const VdbFieldParams& p) {
-  ensure_openvdb();
   const std::string f = p.file.string();
-  if (!std::filesystem::exists(p.file)) throw InputError(fmt::format("{}: no such file", f));
-  openvdb::GridBase::Ptr base;
-  try {
-    openvdb::io::File in(f);
-    in.open();
-    if (!in.hasGrid(p.grid)) {
-      std::string names;
-      for (auto it = in.beginName(); it != in.endName(); ++it) names += (names.empty() ? "" : ", ") + it.gridName();
-      throw InputError(fmt::format("{}: no grid named '{}' (grids: {})", f, p.grid, names.empty() ? "none" : names));
-    }
-    base = in.readGrid(p.grid);
-    in.close();
-  } catch (const openvdb::Exception& e) {
-    throw InputError(fmt::format("{}: not a readable OpenVDB file: {}", f, e.what()));
-  }
+  const UntrustedVdb file = read_untrusted_vdb(p.file, &p.grid, p.memory_budget);
+  if (file.grids.empty()) throw InputError(fmt::format("{}: no grid named '{}'", f, quote(p.grid)));
+  const openvdb::GridBase::Ptr base = file.grids.front();
   auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
   if (!grid) throw InputError(fmt::format("{}: grid '{}' holds {} values, expected float", f, p.grid, base->valueType()));
   return std::make_unique<VdbField>(grid, p);

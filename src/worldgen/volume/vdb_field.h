@@ -18,10 +18,12 @@ struct VdbFieldParams {
   double scale = 1.0;          ///< `scale`, multiplies the grid's values, [0, 1e6]
   model::ElementType type = model::ElementType::Cloud;  ///< `type`
   int32_t material = 0;
+  uint64_t memory_budget = 0;  ///< bytes the grid may take in memory (world.memory_budget_mib); 0: no bound
 };
 
-/// @brief Opens the file and reads the grid (trilinear sampling). Throws InputError naming
-/// the file when it is missing, unreadable, lacks the grid or the grid is not float.
+/// @brief Opens the file and reads the grid (trilinear sampling) in a child process, so that
+/// a corrupt file cannot take the caller down. Throws InputError naming the file when it is
+/// missing, corrupt or unreadable, lacks the grid, the grid is not float or exceeds the budget.
 std::unique_ptr<model::Field> load_vdb_field(const VdbFieldParams& params);
 
 }  // namespace wg::volume
