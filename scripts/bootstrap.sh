@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package World Generator's build, tests and benchmarks need, and a
+# Installs every Debian 12 package World Generator's build, tests and benchmarks need (clang-14
+# and its sanitizer and libFuzzer runtimes for the fuzz targets), and a
 # Python virtual environment (.venv, seeing the system's pyopenvdb, GDAL and OpenImageIO
 # bindings) for the end-to-end tests. `--with-blender` adds Blender, the real client the slow
 # tests import our files into; `--with-mitsuba` adds Mitsuba 3 (PyPI) and libLLVM 19 for its
@@ -14,6 +15,7 @@ packages=(
   libopenimageio-dev libgdal-dev libtomlplusplus-dev libcli11-dev libfmt-dev libhwy-dev
   libgtest-dev libbenchmark-dev libnoise-dev libhypre-dev libtinygltf-dev libopenvdb-tools
   python3 python3-venv python3-pytest python3-numpy python3-openvdb python3-gdal python3-openimageio
+  clang-14 libclang-rt-14-dev
 )
 with_mitsuba=0
 for arg in "$@"; do

@@ -4,17 +4,36 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#ifdef WG_PARALLEL_STD_THREADS
+#include <algorithm>
+#include <atomic>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+#endif
+
 namespace wg {
+
+namespace {
+std::atomic<int> g_thread_limit{0};  // the innermost ThreadLimit's count, 0: none
+}
 
 struct ThreadLimit::Impl {
   std::unique_ptr<tbb::global_control> control;
+  int previous = 0;
 };
 
 ThreadLimit::ThreadLimit(int threads) : m_impl(std::make_unique<Impl>()) {
-  if (threads > 0)
+  m_impl->previous = g_thread_limit.load();
+  if (threads > 0) {
     m_impl->control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    g_thread_limit = threads;
+  }
 }
-ThreadLimit::~ThreadLimit() = default;
+ThreadLimit::~ThreadLimit() { g_thread_limit = m_impl->previous; }
+
+#ifndef WG_PARALLEL_STD_THREADS
 
 void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_t)>& body) {
   if (n == 0) return;
@@ -22,5 +41,41 @@ void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_
                     [&](const tbb::blocked_range<size_t>& r) { body(r.begin(), r.end()); },
                     tbb::simple_partitioner());
 }
+
+#else
+
+// The ThreadSanitizer build's loops (docs/decisions.md 58): oneTBB hands tasks between threads
+// inside libtbb, which is not instrumented, so TSan cannot see that ordering and reports every
+// loop body. Here the same bodies run on std::threads taking fixed chunks of `grain` from an
+// atomic counter, joined at the end: the ordering TSan must see is its own (thread creation,
+// join, the atomic), and a race between chunks of our code is still a race.
+void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_t)>& body) {
+  if (n == 0) return;
+  grain = std::max<size_t>(grain, 1);
+  const size_t chunks = (n + grain - 1) / grain;
+  const int limit = g_thread_limit.load();
+  const size_t threads = std::min<size_t>(chunks, limit > 0 ? size_t(limit) : std::max(2u, std::thread::hardware_concurrency()));
+  std::atomic<size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto work = [&] {
+    for (size_t c = next++; c < chunks; c = next++) {
+      try {
+        body(c * grain, std::min(n, (c + 1) * grain));
+      } catch (...) {
+        std::lock_guard lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = chunks;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+#endif
 
 }  // namespace wg

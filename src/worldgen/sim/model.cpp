@@ -71,8 +71,8 @@ struct Reader {
   const std::string& in;
   size_t at = 0;
   void get(void* p, size_t n) {
-    if (at + n > in.size()) throw std::invalid_argument("model state: truncated");
-    std::memcpy(p, in.data() + at, n);
+    if (n > in.size() - at) throw std::invalid_argument("model state: truncated");
+    if (n > 0) std::memcpy(p, in.data() + at, n);  // an empty vector's data() may be null
     at += n;
   }
   void get_vector(std::vector<double>& v, bool exact = true) {
