@@ -6,13 +6,16 @@
 # written to build-fuzz/findings/<target>/ and the script exits 1 after the rest have run.
 #   scripts/fuzz.sh                  every target, 30 s each
 #   scripts/fuzz.sh -t 3600 fuzz_ply one target for an hour (a campaign: fuzz/README.md)
+#   scripts/fuzz.sh -n 1000000 -t 3600  each until 10⁶ executions or an hour, whichever first
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=30
+runs=-1
 targets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -t) seconds="$2"; shift 2 ;;
+    -n) runs="$2"; shift 2 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
@@ -41,10 +44,11 @@ for t in "${targets[@]}"; do
   fi
   log=$findings/run.log
   # fuzz_vdb forks a reader per input: no coverage from the child, so no point in more jobs
-  if "$bin" "$corpus" -max_total_time="$seconds" -timeout=60 -rss_limit_mb=4096 -max_len=65536 \
+  if "$bin" "$corpus" -max_total_time="$seconds" -runs="$runs" -timeout=60 -rss_limit_mb=4096 -max_len=65536 \
        -artifact_prefix="$findings/" -print_final_stats=1 >"$log" 2>&1; then
-    runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
-    echo "fuzz: $t: $runs executions in $seconds s, no finding"
+    done_runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
+    secs=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | grep -o 'in [0-9]*' | grep -o '[0-9]*' || echo "$seconds")
+    echo "fuzz: $t: $done_runs executions in $secs s, no finding"
   else
     echo "fuzz: $t: FINDING (input in $findings/):"; grep -E "ERROR|SUMMARY|Test unit written|==.*==" "$log" | head -20
     status=1
