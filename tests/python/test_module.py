@@ -195,6 +195,16 @@ def test_scene_from_file_text_and_dict_agree():
         worldgen.Scene.load("/nonexistent/scene.toml")
 
 
+def test_exception_text_is_bounded_and_printable():
+    # a 100 kB key with terminal escapes and bytes that are not UTF-8 (core/message.h)
+    text = "[world]\n" + "\x1b[2J" * 5 + "k" * 100_000 + " = 1\n"
+    with pytest.raises(worldgen.InputError) as e:
+        worldgen.Scene.from_toml(text, file="long.toml")
+    message = str(e.value)
+    assert len(message.encode()) <= 1000 + 64 and "\x1b" not in message and "long.toml" in message
+    assert e.value.message == message
+
+
 # --- build, bake, dense crops against OpenVDB's reader ------------------------------------------
 
 @pytest.fixture(scope="module")

@@ -111,6 +111,12 @@ struct HeaderReader {
       need(bytes, "a metadata value");
       if (!wanted.empty() && name == wanted && type == "int64" && bytes == 8) {
         found = get<int64_t>("a metadata value");
+      } else if (type == "__delayedload" && bytes >= 4) {
+        // one entry per leaf node, each with a 64-byte value mask in the file: more entries
+        // than the file has bytes is a corrupt count OpenVDB would allocate for
+        const uint32_t leaves = get<uint32_t>("the delayed-load metadata's count");
+        if (leaves > size) corrupt(file, fmt::format("{}: the delayed-load metadata claims {} leaf nodes in a {}-byte file", what, leaves, size));
+        in.seekg(std::streamoff(bytes - 4), std::ios::cur);
       } else {
         in.seekg(std::streamoff(bytes), std::ios::cur);
       }
