@@ -32,6 +32,8 @@ def grid_type_length_offset(data):
 # (name, patches [(offset, hex bytes)], what OpenVDB's own reader did in-process)
 HOSTILE_VDB = [
     ("heap-abort", [(571, "92"), (730, "73"), (9424, "b2"), (47114, "cb")], "SIGABRT: glibc's 'double free or corruption'"),
+    ("segfault", [(9415, "fa"), (24882, "6e"), (47121, "15"), (50506, "44")], "SIGSEGV in the tree's topology"),
+    ("leaf-abort", [(9460, "8e")], "SIGABRT in the tree's topology"),
     ("metadata-name-length", [(139, "ffffffffffffff7f")], "allocated gigabytes until the OOM killer's SIGKILL"),
     ("metadata-value-size", [(694, "ffffffffffffff7f")], "SIGKILL by the OOM killer"),
     ("delayed-load-counts", [(698, "00"), (701, "01")], "20 s and gigabytes, then an exception"),
@@ -72,12 +74,13 @@ def test_corrupt_vdb_is_exit_2_naming_the_file(tmp_path, name, patches, inproces
     assert time.monotonic() - start < 30, "the checks before OpenVDB should refuse it quickly"
 
 
-def test_a_file_that_kills_openvdb_in_process_does_not_kill_us(tmp_path):
-    path = patched(*HOSTILE_VDB[0][:2], tmp_path)
+@pytest.mark.parametrize("case,sig", [(0, signal.SIGABRT), (1, signal.SIGSEGV), (2, signal.SIGABRT)])
+def test_a_file_that_kills_openvdb_in_process_does_not_kill_us(tmp_path, case, sig):
+    path = patched(*HOSTILE_VDB[case][:2], tmp_path)
     if INPROCESS.exists():
         # OpenVDB's own reader, in its own process: it dies of the file
         p = subprocess.run([str(INPROCESS), str(path)], capture_output=True, timeout=120)
-        assert p.returncode < 0, f"OpenVDB read it (exit {p.returncode}): the input no longer shows the crash"
+        assert p.returncode == -sig, f"OpenVDB's reader ended with {p.returncode}: the input no longer shows the crash"
     assert_refused(run("info", path), path)
 
 
