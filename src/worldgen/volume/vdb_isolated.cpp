@@ -148,11 +148,14 @@ HeaderFacts check_header(std::istream& is, uint64_t size, const std::string& f, 
   const char offsets = r.get<char>("the grid offsets flag");
   if (offsets != 0 && offsets != 1) corrupt(f, fmt::format("grid offsets flag {}", int(offsets)));
   if (version >= 220 && version < 222) r.get<char>("the compression flag");
-  r.need(36, "the file's UUID");
-  std::string uuid(36, '\0');
-  is.read(uuid.data(), 36);
-  for (char c : uuid)
-    if (!std::isxdigit(static_cast<unsigned char>(c)) && c != '-') corrupt(f, fmt::format("file UUID '{}'", quote(uuid)));
+  // the UUID: 36 ASCII characters since format 218, 16 raw bytes before
+  const size_t uuid_size = version >= 218 ? 36 : 16;
+  r.need(uuid_size, "the file's UUID");
+  std::string uuid(uuid_size, '\0');
+  is.read(uuid.data(), std::streamsize(uuid_size));
+  if (version >= 218)
+    for (char c : uuid)
+      if (!std::isxdigit(static_cast<unsigned char>(c)) && c != '-') corrupt(f, fmt::format("file UUID '{}'", quote(uuid)));
   r.metamap("the file's metadata");
   if (offsets == 0) return facts;  // grids follow one another without descriptors: the child reads them
   const int32_t count = r.get<int32_t>("the grid count");
@@ -174,9 +177,11 @@ HeaderFacts check_header(std::istream& is, uint64_t size, const std::string& f, 
     if (!(here <= grid_pos && grid_pos <= block_pos && block_pos <= end_pos && uint64_t(end_pos) <= size))
       corrupt(f, fmt::format("grid '{}' claims bytes {} .. {} .. {} of a {}-byte file", quote(name, 64), grid_pos, block_pos, end_pos, size));
     next = uint64_t(end_pos);
-    // the grid's own header at its offset: compression flags, metadata, transform type
+    // the grid's own header at its offset: compression flags, metadata, transform type (the
+    // layout of files since format 222, OpenVDB 2; older ones are the child's to read)
+    if (version < 222) continue;
     r.seek(uint64_t(grid_pos), "a grid's offset");
-    if (version >= 222) {
+    {
       const uint32_t compression = r.get<uint32_t>("a grid's compression flags");
       if (compression > 0x7) corrupt(f, fmt::format("grid '{}' has compression flags {:#x}", quote(name, 64), compression));
     }
