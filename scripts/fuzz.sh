@@ -26,7 +26,9 @@ bash scripts/build-sanitized.sh fuzz "${targets[@]}"
 py=.venv/bin/python
 [ -x "$py" ] || py=/usr/bin/python3
 rm -rf build-fuzz/seeds && "$py" fuzz/make_seeds.py build-fuzz/seeds >/dev/null
-export ASAN_OPTIONS=abort_on_error=1:detect_leaks=0:allocator_may_return_null=1:handle_abort=1
+# allocations above 3 GiB fail (std::bad_alloc) below libFuzzer's 4 GiB malloc limit: a reader
+# that asks for them must refuse the input, not take the machine
+export ASAN_OPTIONS=abort_on_error=1:detect_leaks=0:allocator_may_return_null=1:handle_abort=1:max_allocation_size_mb=3072
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$PWD/tests/sanitizers/ubsan.supp
 status=0
 for t in "${targets[@]}"; do

@@ -26,16 +26,17 @@ std::string lower_ext(const fs::path& p) {
 
 bool is_image_ext(const std::string& e) { return e == ".png" || e == ".exr" || e == ".jpg" || e == ".jpeg" || e == ".hdr"; }
 
-// Height maps beyond this many texels (a 16384 × 16384 DEM tile, 1 GiB of floats) are
-// refused before they are read: a header that claims more is corrupt or more than a scene
-// can use (docs/decisions.md 55).
+// Height maps beyond this many samples, texels × channels (a 16384 × 16384 one-channel DEM
+// tile, 1 GiB of floats), are refused before they are read: a header that claims more is
+// corrupt or more than a scene can use (docs/decisions.md 55).
 constexpr uint64_t kMaxTexels = uint64_t(1) << 28;
 
 void check_size(const fs::path& path, int64_t width, int64_t height, int64_t channels) {
   if (width <= 0 || height <= 0 || channels <= 0)
     throw InputError(fmt::format("{}: the image claims {} × {} texels × {} channels", path.string(), width, height, channels));
-  if (uint64_t(width) * uint64_t(height) > kMaxTexels || uint64_t(channels) > 64)
-    throw InputError(fmt::format("{}: {} × {} texels ({} channels) is too large or corrupt: at most {} texels are read", path.string(),
+  // the decoder holds the whole image, every channel, in its own format (up to 8 bytes a sample)
+  if (uint64_t(width) * uint64_t(height) * uint64_t(channels) > kMaxTexels || channels > 64)
+    throw InputError(fmt::format("{}: {} × {} texels × {} channels is too large or corrupt: at most {} samples are read", path.string(),
                                  width, height, channels, kMaxTexels));
 }
 
@@ -54,12 +55,10 @@ model::HeightMap read_with_oiio(const fs::path& path) {
   m.source = path.string();
   const auto bt = spec.format.basetype;
   m.metres = bt == OIIO::TypeDesc::FLOAT || bt == OIIO::TypeDesc::HALF || bt == OIIO::TypeDesc::DOUBLE;
-  // first channel as float; OIIO normalises integer formats to [0, 1]
-  std::vector<float> px(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
-    throw InputError(fmt::format("{}: cannot decode image: {}", path.string(), quote(in->geterror())));
+  // the first channel as float; OIIO normalises integer formats to [0, 1]
   m.texels.resize(size_t(spec.width) * size_t(spec.height));
-  for (size_t n = 0; n < m.texels.size(); ++n) m.texels[n] = px[n * size_t(spec.nchannels)];
+  if (!in->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, m.texels.data()))
+    throw InputError(fmt::format("{}: cannot decode image: {}", path.string(), quote(in->geterror())));
   return m;
 }
 

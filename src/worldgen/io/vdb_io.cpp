@@ -168,8 +168,8 @@ void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vect
 }
 
 std::string describe_vdb(const fs::path& path) {
-  // a file to describe is anyone's: read in a child process, 8 GiB at most in memory
-  const volume::UntrustedVdb file = volume::read_untrusted_vdb(path, nullptr, uint64_t(8) << 30);
+  // a file to describe is anyone's: read in a child process, 4 GiB at most in memory
+  const volume::UntrustedVdb file = volume::read_untrusted_vdb(path, nullptr, uint64_t(4) << 30);
   std::ostringstream os;
   {
     os << path.string() << " (OpenVDB file format " << file.version << ")\n";

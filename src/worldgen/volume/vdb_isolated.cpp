@@ -223,14 +223,43 @@ bool write_all(int fd, const char* p, size_t n) {
   ::_exit(s == Ok ? 0 : 2);
 }
 
+// An ostream's buffer over a pipe.
+class FdBuffer final : public std::streambuf {
+ public:
+  explicit FdBuffer(int fd) : m_fd(fd) { setp(m_buf, m_buf + sizeof m_buf); }
+  ~FdBuffer() override { sync(); }
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (sync() != 0) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) sputc(traits_type::to_char_type(c));
+    return traits_type::not_eof(c);
+  }
+  int sync() override {
+    const bool ok = write_all(m_fd, pbase(), size_t(pptr() - pbase()));
+    setp(m_buf, m_buf + sizeof m_buf);
+    return ok ? 0 : -1;
+  }
+
+ private:
+  int m_fd;
+  char m_buf[1 << 16];
+};
+
+extern "C" void __sanitizer_set_death_callback(void (*)(void)) __attribute__((weak));
+
 // The child: everything that parses the file's bytes.
 [[noreturn]] void child(int fd, const fs::path& path, const std::string* grid, uint64_t budget) {
+  // it dies of what it dies of: no inherited crash handler (a sanitizer's, libFuzzer's, a
+  // host's fault handler) reports or outlives it
+  for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL, SIGTRAP}) ::signal(sig, SIG_DFL);
+  if (__sanitizer_set_death_callback) __sanitizer_set_death_callback(nullptr);
 #ifndef WG_SANITIZED_RUNTIME
   if (budget > 0) {
-    // room for the grids twice (read, then serialised) on top of what the process maps now
+    // room for the grids (their stream goes out as it is written) on top of what the process maps now
     uint64_t mapped = 0;
     if (std::ifstream statm("/proc/self/statm"); statm >> mapped) mapped *= uint64_t(::sysconf(_SC_PAGESIZE));
-    const rlimit lim{rlim_t(mapped + 2 * budget + (uint64_t(256) << 20)), rlim_t(mapped + 2 * budget + (uint64_t(256) << 20))};
+    const rlimit lim{rlim_t(mapped + budget + (uint64_t(512) << 20)), rlim_t(mapped + budget + (uint64_t(512) << 20))};
     ::setrlimit(RLIMIT_AS, &lim);
   }
 #endif
@@ -258,14 +287,19 @@ bool write_all(int fd, const char* p, size_t n) {
     openvdb::MetaMap::Ptr file_meta = in.getMetadata();
     const std::string version = in.version();
     in.close();
-    std::ostringstream os(std::ios::binary);
+    // straight into the pipe (no second copy of the grids in memory)
+    const char ok = Ok;
+    if (!write_all(fd, &ok, 1)) ::_exit(2);
+    FdBuffer buf(fd);
+    std::ostream os(&buf);
     {
       openvdb::io::Stream out(os);
       out.setCompression(openvdb::io::COMPRESS_ACTIVE_MASK);
       file_meta->insertMeta("worldgen:file_version", openvdb::StringMetadata(version));
       out.write(grids, *file_meta);
     }
-    child_exit(fd, Ok, os.str());
+    os.flush();
+    ::_exit(os ? 0 : 2);
   } catch (const std::bad_alloc&) {
     child_exit(fd, Corrupt, "too large or corrupt: out of memory while reading it");
   } catch (const std::exception& e) {
@@ -312,7 +346,7 @@ UntrustedVdb read_untrusted_vdb(const fs::path& path, const std::string* grid, u
   // read everything the child sends, up to the budget and the time limit
   std::error_code ec;
   const uint64_t file_size = fs::file_size(path, ec);
-  const auto limit = std::chrono::seconds(120 + int64_t(file_size / (20u << 20)));
+  const auto limit = std::chrono::seconds(30 + int64_t(file_size / (20u << 20)));
   const auto start = std::chrono::steady_clock::now();
   const uint64_t max_bytes = budget > 0 ? 3 * budget + (uint64_t(64) << 20) : UINT64_MAX;
   std::string got;
