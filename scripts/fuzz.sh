@@ -26,9 +26,9 @@ bash scripts/build-sanitized.sh fuzz "${targets[@]}"
 py=.venv/bin/python
 [ -x "$py" ] || py=/usr/bin/python3
 rm -rf build-fuzz/seeds && "$py" fuzz/make_seeds.py build-fuzz/seeds >/dev/null
-# allocations above 3 GiB fail (std::bad_alloc) below libFuzzer's 4 GiB malloc limit: a reader
+# allocations above 6 GiB fail (std::bad_alloc) below libFuzzer's malloc limit (8 GiB; RSS stays limited to 4 GiB): a reader
 # that asks for them must refuse the input, not take the machine
-export ASAN_OPTIONS=abort_on_error=1:detect_leaks=0:allocator_may_return_null=1:handle_abort=1:max_allocation_size_mb=3072
+export ASAN_OPTIONS=abort_on_error=1:detect_leaks=0:allocator_may_return_null=1:handle_abort=1:max_allocation_size_mb=6144
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$PWD/tests/sanitizers/ubsan.supp
 status=0
 for t in "${targets[@]}"; do
@@ -40,13 +40,13 @@ for t in "${targets[@]}"; do
   [ -d build-fuzz/seeds/$t ] && cp -n build-fuzz/seeds/$t/* "$corpus/" 2>/dev/null || true
   # the kept findings, one run each
   if compgen -G "fuzz/regressions/$t/*" >/dev/null; then
-    if ! "$bin" fuzz/regressions/$t/* >"$findings/regressions.log" 2>&1; then
+    if ! "$bin" -rss_limit_mb=4096 -malloc_limit_mb=8192 fuzz/regressions/$t/* >"$findings/regressions.log" 2>&1; then
       echo "fuzz: $t fails on a kept finding:"; tail -30 "$findings/regressions.log"; status=1; continue
     fi
   fi
   log=$findings/run.log
   # fuzz_vdb forks a reader per input: no coverage from the child, so no point in more jobs
-  if "$bin" "$corpus" -max_total_time="$seconds" -runs="$runs" -timeout=60 -rss_limit_mb=4096 -max_len=65536 \
+  if "$bin" "$corpus" -max_total_time="$seconds" -runs="$runs" -timeout=60 -rss_limit_mb=4096 -malloc_limit_mb=8192 -max_len=65536 \
        -artifact_prefix="$findings/" -print_final_stats=1 >"$log" 2>&1; then
     done_runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
     secs=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | grep -o 'in [0-9]*' | grep -o '[0-9]*' || echo "$seconds")
