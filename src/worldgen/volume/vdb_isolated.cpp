@@ -267,21 +267,14 @@ extern "C" void __sanitizer_set_death_callback(void (*)(void)) __attribute__((we
     openvdb::io::File in(path.string());
     in.open(false);  // no delayed loading: the file is read now, in here
     openvdb::GridPtrVecPtr metas = in.readAllGridMetadata();  // unregistered grid types throw here
-    openvdb::GridPtrVec wanted;
-    uint64_t bytes = 0;
-    for (const auto& m : *metas) {
-      if (grid && m->getName() != *grid) continue;
-      if (const auto mem = m->getMetadata<openvdb::Int64Metadata>(openvdb::GridBase::META_FILE_MEM_BYTES)) bytes += uint64_t(std::max<int64_t>(0, mem->value()));
-      wanted.push_back(m);
-    }
+    openvdb::GridPtrVec wanted;  // (their recorded memory was checked against the budget by the parent)
+    for (const auto& m : *metas)
+      if (!grid || m->getName() == *grid) wanted.push_back(m);
     if (grid && wanted.empty()) {
       std::string names;
       for (const auto& m : *metas) names += (names.empty() ? "" : ", ") + quote(m->getName(), 64);
       child_exit(fd, Refused, fmt::format("no grid named '{}' (grids: {})", quote(*grid), names.empty() ? "none" : names));
     }
-    if (budget > 0 && bytes > budget)
-      child_exit(fd, Refused,
-                 fmt::format("its grids need {:.1f} MiB in memory, above the budget of {:.1f} MiB", double(bytes) / 1048576.0, double(budget) / 1048576.0));
     openvdb::GridPtrVec grids;
     for (const auto& m : wanted) grids.push_back(in.readGrid(m->getName()));
     openvdb::MetaMap::Ptr file_meta = in.getMetadata();
