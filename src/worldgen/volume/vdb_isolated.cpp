@@ -1,10 +1,9 @@
 // Untrusted .vdb files read in a child process (docs/decisions.md 56). OpenVDB's reader
 // trusts the lengths and counts in a file: corrupt bytes make it allocate what a length
 // field says, read past its buffers or dereference garbage, so a damaged cache could take
-// down the user's process. Here the parent checks what it can without OpenVDB (a regular
-// file, the VDB magic number, a file format version OpenVDB reads), then forks; the child
-// reads the file under an address-space limit, checks the grid types against the registry
-// and the grids' recorded memory against the budget, reads the grids and writes them back
+// down the user's process. Here the parent checks what it can without OpenVDB (the file's
+// layout: check_header(), the grids' recorded memory against the budget), then forks; the
+// child reads the file under an address-space limit, reads the grids and writes them back
 // through a pipe as an OpenVDB stream it made itself from sound grids, which the parent
 // reads. Whatever the child dies of (a signal, an exception, running out of its memory, a
 // hang past the time limit) the parent reports as `FILE: corrupt or unreadable OpenVDB file
