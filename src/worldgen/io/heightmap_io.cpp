@@ -40,6 +40,26 @@ void check_size(const fs::path& path, int64_t width, int64_t height, int64_t cha
                                  width, height, channels, kMaxTexels));
 }
 
+// OpenImageIO decodes a scanline image in chunks of at least 256 rows (its "read_chunk"), a
+// tiled one a row of tiles at a time, every channel in the file's own formats, whatever the
+// caller asks for: a very wide image makes that chunk large however few texels it has (a
+// 16.7 M × 2 EXR asked for 16 GiB). The chunk is bounded before anything is read.
+constexpr uint64_t kMaxDecodeChunk = uint64_t(1) << 30;
+
+void check_decode_chunk(const fs::path& path, const OIIO::ImageSpec& spec) {
+  const bool tiled = spec.tile_width > 0 && spec.tile_height > 0;
+  const uint64_t rows = tiled ? uint64_t(spec.tile_height) * uint64_t(std::max(spec.tile_depth, 1)) : 256;
+  const uint64_t tw = tiled ? uint64_t(spec.tile_width) : 1;
+  const uint64_t width = (uint64_t(spec.width) + tw - 1) / tw * tw;  // whole tiles
+  const uint64_t bytes = rows * width * uint64_t(spec.pixel_bytes(true));
+  if (bytes > kMaxDecodeChunk)
+    throw InputError(fmt::format("{}: decoding {} × {} texels × {} channel{}{} would take {} MiB at a time: at most {} MiB, the "
+                                 "file is corrupt or too wide",
+                                 path.string(), spec.width, spec.height, spec.nchannels, spec.nchannels == 1 ? "" : "s",
+                                 tiled ? fmt::format(" in {} × {} tiles", spec.tile_width, spec.tile_height) : std::string(),
+                                 bytes >> 20, kMaxDecodeChunk >> 20));
+}
+
 struct GdalCloser {
   void operator()(GDALDataset* d) const { GDALClose(d); }
 };
@@ -49,6 +69,7 @@ model::HeightMap read_with_oiio(const fs::path& path) {
   if (!in) throw InputError(fmt::format("{}: cannot read image: {}", path.string(), quote(OIIO::geterror())));
   const OIIO::ImageSpec& spec = in->spec();
   check_size(path, spec.width, spec.height, spec.nchannels);
+  check_decode_chunk(path, spec);
   model::HeightMap m;
   m.width = spec.width;
   m.height = spec.height;

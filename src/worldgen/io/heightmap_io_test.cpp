@@ -66,5 +66,32 @@ TEST(HeightmapIo, UnreadableFilesAreInputErrors) {
   fs::remove(f);
 }
 
+// An EXR of 16 777 217 × 2 texels (a fuzzing finding, fuzz/regressions/fuzz_heightmap):
+// 134 MB of floats, but OpenImageIO decodes 256 rows at a time, 16 GiB. Refused by its header,
+// naming the file and the bound.
+TEST(HeightmapIo, ImagesTooWideToDecodeAreRefusedByTheirHeader) {
+  const fs::path src = fs::path(WG_SOURCE_DIR) / "fuzz" / "regressions" / "fuzz_heightmap" / "exr-16777217-wide-decodes-256-rows-at-once";
+  const fs::path f = fs::temp_directory_path() / fmt::format("wg_wide_{}.exr", ::getpid());
+  {
+    std::FILE* in = std::fopen(src.c_str(), "rb");
+    ASSERT_NE(in, nullptr) << src;
+    std::FILE* out = std::fopen(f.c_str(), "wb");
+    std::fgetc(in);  // the fuzz target's first byte picks the extension
+    for (int c; (c = std::fgetc(in)) != EOF;) std::fputc(c, out);
+    std::fclose(in);
+    std::fclose(out);
+  }
+  try {
+    read_heightmap(f);
+    ADD_FAILURE() << "read";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(f.string()), std::string::npos) << what;
+    EXPECT_NE(what.find("16777217 × 2"), std::string::npos) << what;
+    EXPECT_NE(what.find("at most 1024 MiB"), std::string::npos) << what;
+  }
+  fs::remove(f);
+}
+
 }  // namespace
 }  // namespace wg::io
