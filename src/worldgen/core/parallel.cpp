@@ -33,6 +33,12 @@ ThreadLimit::ThreadLimit(int threads) : m_impl(std::make_unique<Impl>()) {
 }
 ThreadLimit::~ThreadLimit() { g_thread_limit = m_impl->previous; }
 
+int thread_count() {
+  const int limit = g_thread_limit.load();
+  if (limit > 0) return limit;
+  return int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
 #ifndef WG_PARALLEL_STD_THREADS
 
 void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_t)>& body) {

@@ -21,6 +21,10 @@ class ThreadLimit {
   std::unique_ptr<Impl> m_impl;
 };
 
+/// @brief The threads parallel_for may use now: the innermost ThreadLimit's count, else the
+/// machine's.
+int thread_count();
+
 /// @brief Calls `body(begin, end)` over [0, n) in chunks of `grain`, in parallel.
 void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_t)>& body);
 

@@ -18,7 +18,7 @@ namespace {
 // makes the minimum negative and the slope zero, as does a = 0 (a flat or missing side).
 
 template <Limiter L>
-inline double limited_slope(double a, double b) {
+[[gnu::always_inline]] inline double limited_slope(double a, double b) {
   const double s = std::copysign(1.0, a), sa = std::abs(a), sb = s * b;
   double m;
   if constexpr (L == Limiter::Koren) {
@@ -39,7 +39,7 @@ inline double limited_slope(double a, double b) {
 /// there (not a wall, an open side's outside or a solid), bit 1 the same of RR; a missing cell
 /// makes its slope zero. All four values must be finite (solid cells read as 0, see below).
 template <Limiter L>
-inline double upwind_flux(double F, double qLL, double qL, double qR, double qRR, uint8_t ok) {
+[[gnu::always_inline]] inline double upwind_flux(double F, double qLL, double qL, double qR, double qRR, uint8_t ok) {
   const double a_pos = double(ok & 1u) * (qL - qLL), a_neg = double((ok >> 1) & 1u) * (qR - qRR);
   const double v_pos = qL + 0.5 * limited_slope<L>(a_pos, qR - qL);
   const double v_neg = qR + 0.5 * limited_slope<L>(a_neg, qL - qR);
@@ -47,9 +47,38 @@ inline double upwind_flux(double F, double qLL, double qL, double qR, double qRR
 }
 
 template <Limiter L>
-void face_line(size_t n, const double* F, const uint8_t* ok, const double* qLL, const double* qL, const double* qR,
-               const double* qRR, double* G) {
+[[gnu::always_inline]] inline void face_line_body(size_t n, const double* F, const uint8_t* ok, const double* qLL, const double* qL,
+                                                  const double* qR, const double* qRR, double* G) {
   for (size_t t = 0; t < n; ++t) G[t] = upwind_flux<L>(F[t], qLL[t], qL[t], qR[t], qRR[t], ok[t]);
+}
+
+// The transport's inner loop, most of its time, compiled twice where the compiler can pick at
+// run time (GCC's function multi-versioning): for AVX2 (4 doubles a vector; without FMA, so
+// that both versions round alike) and for the baseline x86-64 the rest is built for (2).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define WG_FACE_LINE_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define WG_FACE_LINE_CLONES
+#endif
+
+#define WG_FACE_LINE(NAME, LIMITER)                                                                                      \
+  WG_FACE_LINE_CLONES void NAME(size_t n, const double* F, const uint8_t* ok, const double* qLL, const double* qL,      \
+                                const double* qR, const double* qRR, double* G) {                                       \
+    face_line_body<LIMITER>(n, F, ok, qLL, qL, qR, qRR, G);                                                             \
+  }
+WG_FACE_LINE(face_line_koren, Limiter::Koren)
+WG_FACE_LINE(face_line_mc, Limiter::MonotonizedCentral)
+WG_FACE_LINE(face_line_van_leer, Limiter::VanLeer)
+WG_FACE_LINE(face_line_minmod, Limiter::Minmod)
+#undef WG_FACE_LINE
+
+template <Limiter L>
+inline void face_line(size_t n, const double* F, const uint8_t* ok, const double* qLL, const double* qL, const double* qR,
+                      const double* qRR, double* G) {
+  if constexpr (L == Limiter::Koren) face_line_koren(n, F, ok, qLL, qL, qR, qRR, G);
+  else if constexpr (L == Limiter::MonotonizedCentral) face_line_mc(n, F, ok, qLL, qL, qR, qRR, G);
+  else if constexpr (L == Limiter::VanLeer) face_line_van_leer(n, F, ok, qLL, qL, qR, qRR, G);
+  else face_line_minmod(n, F, ok, qLL, qL, qR, qRR, G);
 }
 
 // ---- the setting shared by all fields and stages of one call ---------------------------------

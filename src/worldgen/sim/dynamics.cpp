@@ -75,6 +75,22 @@ struct Lattice {
     }
     return r;
   }
+  // the lattice's value at (i + ½·hx, j + ½·hy, k + ½·hz) in its own points, wrapped or
+  // clamped as sample() does: the mean of the 2, 4 or 8 points around it. A face centre lies
+  // at such a point of every lattice, so the wind there needs no general interpolation.
+  int fix(int c, int a) const {
+    if (wrap[a]) return ((c % n[a]) + n[a]) % n[a];
+    return std::clamp(c, 0, n[a] - 1);
+  }
+  double at_half(int i, int j, int k, bool hx, bool hy, bool hz) const {
+    const int xs[2] = {fix(i, 0), fix(i + 1, 0)}, ys[2] = {fix(j, 1), fix(j + 1, 1)}, zs[2] = {fix(k, 2), fix(k + 1, 2)};
+    const int nxh = hx ? 2 : 1, nyh = hy ? 2 : 1, nzh = hz ? 2 : 1;
+    double r = 0.0;
+    for (int c = 0; c < nzh; ++c)
+      for (int b = 0; b < nyh; ++b)
+        for (int a = 0; a < nxh; ++a) r += at(xs[a], ys[b], zs[c]);
+    return r * (1.0 / double(nxh * nyh * nzh));
+  }
   double sample_point(const Vec3d& p, const GridShape& s) const {
     const double q[3] = {(p.x - s.origin.x) / s.dx, (p.y - s.origin.y) / s.dx, (p.z - s.origin.z) / s.dx};
     return sample(q);
@@ -129,8 +145,9 @@ Vec3d VelocitySampler::operator()(const Vec3d& p) const { return m->lattices.at(
 void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
   const GridShape& s = u.shape;
   const Lattices L(u, lateral);
-  const auto trace = [&](const Vec3d& p) {
-    const Vec3d v1 = L.at(s, p);
+  // the midpoint backtrace from a face centre p whose wind is v1 (the face's own component
+  // and the means of the other two around it)
+  const auto trace = [&](const Vec3d& p, const Vec3d& v1) {
     const Vec3d mid = p - v1 * (0.5 * dt);
     return p - L.at(s, mid) * dt;
   };
@@ -141,12 +158,24 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
     for (int k = int(k0); k < int(k1); ++k) {
       if (k < s.nz) {
         for (int j = 0; j < s.ny; ++j)
-          for (int i = 0; i <= s.nx; ++i) out.u[u.iu(i, j, k)] = L.lu.sample_point(trace(face(i, j + 0.5, k + 0.5)), s);
+          for (int i = 0; i <= s.nx; ++i) {
+            const Vec3d v1(L.lu.at_half(i, j, k, false, false, false), L.lv.at_half(i - 1, j, k, true, true, false),
+                           L.lw.at_half(i - 1, j, k, true, false, true));
+            out.u[u.iu(i, j, k)] = L.lu.sample_point(trace(face(i, j + 0.5, k + 0.5), v1), s);
+          }
         for (int j = 0; j <= s.ny; ++j)
-          for (int i = 0; i < s.nx; ++i) out.v[u.iv(i, j, k)] = L.lv.sample_point(trace(face(i + 0.5, j, k + 0.5)), s);
+          for (int i = 0; i < s.nx; ++i) {
+            const Vec3d v1(L.lu.at_half(i, j - 1, k, true, true, false), L.lv.at_half(i, j, k, false, false, false),
+                           L.lw.at_half(i, j - 1, k, false, true, true));
+            out.v[u.iv(i, j, k)] = L.lv.sample_point(trace(face(i + 0.5, j, k + 0.5), v1), s);
+          }
       }
       for (int j = 0; j < s.ny; ++j)
-        for (int i = 0; i < s.nx; ++i) out.w[u.iw(i, j, k)] = L.lw.sample_point(trace(face(i + 0.5, j + 0.5, k)), s);
+        for (int i = 0; i < s.nx; ++i) {
+          const Vec3d v1(L.lu.at_half(i, j, k - 1, true, false, true), L.lv.at_half(i, j, k - 1, false, true, true),
+                         L.lw.at_half(i, j, k, false, false, false));
+          out.w[u.iw(i, j, k)] = L.lw.sample_point(trace(face(i + 0.5, j + 0.5, k), v1), s);
+        }
     }
   });
   u = std::move(out);

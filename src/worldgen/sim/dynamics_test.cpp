@@ -46,6 +46,46 @@ TEST(Dynamics, UniformWindStaysAndShearIsCarried) {
   for (int i = 2; i < s.nx - 1; ++i) EXPECT_NEAR(a.w[a.iw(i, 3, 2)], double(i) - 0.5, 1e-12) << i;
 }
 
+// A wind linear in x, y and z, every component varying along every axis: trilinear sampling
+// reproduces it exactly, so the midpoint backtrace has a closed form at each face centre p,
+// u_new(p) = u(p − u(p − u(p)·Δt/2)·Δt) (its component), checked on faces two cells inside.
+TEST(Dynamics, LinearWindIsCarriedByTheMidpointBacktraceExactly) {
+  const GridShape s{10, 9, 11, 100.0, Vec3d(-500.0, 0.0, 200.0)};
+  const double G[3][3] = {{2e-3, -1e-3, 1.5e-3}, {1e-3, 2.5e-3, -2e-3}, {-1.5e-3, 1e-3, 3e-3}};  // 1/s
+  const Vec3d b(2.0, -0.5, 1.0);
+  const auto wind = [&](const Vec3d& p) {
+    const double x[3] = {p.x, p.y, p.z - 200.0};
+    double r[3];
+    for (int a = 0; a < 3; ++a) r[a] = b[a] + G[a][0] * x[0] + G[a][1] * x[1] + G[a][2] * x[2];
+    return Vec3d(r[0], r[1], r[2]);
+  };
+  FaceVelocity u(s);
+  const auto at = [&](double i, double j, double k) { return s.origin + Vec3d(i, j, k) * s.dx; };
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i <= s.nx; ++i) u.u[u.iu(i, j, k)] = wind(at(i, j + 0.5, k + 0.5)).x;
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j <= s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) u.v[u.iv(i, j, k)] = wind(at(i + 0.5, j, k + 0.5)).y;
+  for (int k = 0; k <= s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) u.w[u.iw(i, j, k)] = wind(at(i + 0.5, j + 0.5, k)).z;
+  const double dt = 20.0;  // at most ~0.6 of a cell
+  const auto expected = [&](const Vec3d& p, int axis) {
+    const Vec3d mid = p - wind(p) * (0.5 * dt);
+    return wind(p - wind(mid) * dt)[axis];
+  };
+  FaceVelocity a = u;
+  advect_velocity(a, Lateral::Open, dt);
+  for (int k = 2; k < s.nz - 2; ++k)
+    for (int j = 2; j < s.ny - 2; ++j)
+      for (int i = 2; i < s.nx - 2; ++i) {
+        EXPECT_NEAR(a.u[a.iu(i, j, k)], expected(at(i, j + 0.5, k + 0.5), 0), 1e-12) << i << " " << j << " " << k;
+        EXPECT_NEAR(a.v[a.iv(i, j, k)], expected(at(i + 0.5, j, k + 0.5), 1), 1e-12) << i << " " << j << " " << k;
+        EXPECT_NEAR(a.w[a.iw(i, j, k)], expected(at(i + 0.5, j + 0.5, k), 2), 1e-12) << i << " " << j << " " << k;
+      }
+}
+
 TEST(Dynamics, BuoyancyFromWarmthAndFromLoading) {
   const GridShape s{1, 4, 1, 100.0, Vec3d(0.0)};
   const SolidMask solid(s);

@@ -4,8 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <future>
 #include <stdexcept>
 
+#include <worldgen/core/parallel.h>
 #include <worldgen/sim/dynamics.h>
 
 namespace wg::sim {
@@ -58,7 +60,7 @@ double Model::static_energy() const {
 
 namespace {
 
-constexpr uint64_t kStateMagic = 0x31454154534d4957ull;  // "WIMSTAE1"
+constexpr uint64_t kStateMagic = 0x32454154534d4957ull;  // "WIMSTAE2": the solver's last two potentials
 
 void put(std::string& out, const void* p, size_t n) { out.append(static_cast<const char*>(p), n); }
 void put_vector(std::string& out, const std::vector<double>& v) {
@@ -99,6 +101,7 @@ std::string Model::save() const {
   put(out, &m_water_in.sum, sizeof m_water_in.sum);
   put(out, &m_water_in.c, sizeof m_water_in.c);
   put_vector(out, m_projection->potential());
+  put_vector(out, m_projection->previous_potential());
   return out;
 }
 
@@ -117,9 +120,10 @@ void Model::restore(const std::string& bytes) {
   r.get_vector(precipitation);
   r.get(&m_water_in.sum, sizeof m_water_in.sum);
   r.get(&m_water_in.c, sizeof m_water_in.c);
-  std::vector<double> psi;
+  std::vector<double> psi, previous;
   r.get_vector(psi, false);
-  m_projection->set_potential(psi);
+  r.get_vector(previous, false);
+  m_projection->set_potential(psi, previous);
   if (r.at != bytes.size()) throw std::invalid_argument("model state: trailing bytes");
 }
 
@@ -160,7 +164,11 @@ void Model::start() {
       }
   m_water_start = water_aloft();
   m_water_in = {};
-  m_wind0 = wind;
+  m_wind0 = wind;  // the inflow of open sides: the masses' own wind
+  // the scalars' first step moves them with this wind: divergence-free from the start. Its ψ
+  // is no warm start for the steps' (theirs are pressure × Δt), so the solver forgets it.
+  m_projection->project(wind);
+  m_projection->set_potential({}, {});
 }
 
 namespace {
@@ -189,41 +197,54 @@ StepStats Model::step(double dt) {
   using Clock = std::chrono::steady_clock;
   const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
   StepStats st;
+  const FaceVelocity u_n = wind;  // the scalars' wind: the step's starting one
   auto t0 = Clock::now();
   advect_velocity(wind, m_lateral, dt);
   add_buoyancy(wind, moist, m_solid, m_theta_v_bar, dt, m_k);
   if (m_lateral == Lateral::Open) set_open_faces(wind, m_wind0);
   st.seconds_wind = since(t0);
+  // from here the wind and the scalars touch disjoint state
+  const auto scalars = [&] {
+    auto t1 = Clock::now();
+    std::vector<ScalarField*> fields = {&moist.theta, &moist.qv, &moist.qc, &moist.qr};
+    for (auto& t : tracers) fields.push_back(&t);
+    std::vector<AdvectField> af;
+    for (size_t f = 0; f < fields.size(); ++f) {
+      const std::vector<double>* prof = &m_inflow[f];
+      const int ny = m_shape.ny;
+      af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
+    }
+    const int n = advect_substeps(u_n, m_domain, dt);
+    st.advect_substeps = n;
+    st.courant = max_courant(u_n, m_domain, dt / n);
+    for (int sub = 0; sub < n; ++sub) {
+      const std::vector<double> in = advect(af, u_n, m_domain, dt / n);
+      for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
+    }
+    st.seconds_transport = since(t1);
+    t1 = Clock::now();
+    st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain);
+    st.seconds_physics = since(t1);
+    st.sediment_substeps = st.micro.sediment_substeps;
+  };
+  std::future<void> beside;
+  if (wg::thread_count() >= 2) beside = std::async(std::launch::async, scalars);
   t0 = Clock::now();
-  const ProjectionStats ps = m_projection->project(wind);
+  ProjectionStats ps;
+  try {
+    ps = m_projection->project(wind);
+  } catch (...) {
+    if (beside.valid()) beside.wait();
+    throw;
+  }
   st.seconds_projection = since(t0);
-  t0 = Clock::now();
+  if (beside.valid()) beside.get();
+  else scalars();
   st.projection_iterations = ps.iterations;
   st.projection_converged = ps.converged;
   st.max_divergence = ps.max_divergence;
   for (auto* f : {&wind.u, &wind.v, &wind.w})
     for (double x : *f) st.max_wind = std::max(st.max_wind, std::fabs(x));
-  // the scalars, sub-stepped to the transport's Courant limit
-  std::vector<ScalarField*> fields = {&moist.theta, &moist.qv, &moist.qc, &moist.qr};
-  for (auto& t : tracers) fields.push_back(&t);
-  std::vector<AdvectField> af;
-  for (size_t f = 0; f < fields.size(); ++f) {
-    const std::vector<double>* prof = &m_inflow[f];
-    const int ny = m_shape.ny;
-    af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
-  }
-  const int n = advect_substeps(wind, m_domain, dt);
-  st.advect_substeps = n;
-  st.courant = max_courant(wind, m_domain, dt / n);
-  for (int sub = 0; sub < n; ++sub) {
-    const std::vector<double> in = advect(af, wind, m_domain, dt / n);
-    for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
-  }
-  st.seconds_transport = since(t0);
-  t0 = Clock::now();
-  st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain);
-  st.seconds_physics = since(t0);
-  st.sediment_substeps = st.micro.sediment_substeps;
   return st;
 }
 

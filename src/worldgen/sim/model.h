@@ -1,9 +1,13 @@
 // The weather model (SPEC.md §7a): anelastic dynamics and warm-rain microphysics on one
-// staggered grid, stepped deterministically. One step:
-//   1. the wind advected by itself (semi-Lagrangian), 2. buoyancy on the vertical faces,
-//   3. the pressure projection (∇·(ρ₀u) = 0, walls and solids closed), 4. θ, q_v, q_c, q_r and
-//   the masses' tracers moved in flux form by that wind (sub-stepped to the Courant limit),
-//   5. the moist physics (rain production, evaporation, adjustment, sedimentation).
+// staggered grid, stepped deterministically. One step from the state (uⁿ, scalarsⁿ):
+//   the wind: 1. advected by itself (semi-Lagrangian), 2. buoyancy from scalarsⁿ on the
+//   vertical faces, 3. the pressure projection (∇·(ρ₀u) = 0, walls and solids closed) → uⁿ⁺¹;
+//   the scalars: 4. θ, q_v, q_c, q_r and the masses' tracers moved in flux form by uⁿ (the
+//   last projection's wind, divergence-free; sub-stepped to the Courant limit), 5. the moist
+//   physics (rain production, evaporation, adjustment, sedimentation) → scalarsⁿ⁺¹.
+// 1–3 and 4–5 read only the step's starting state, so the scalars run beside the pressure
+// solve (HYPRE is one thread) where two threads are allowed (docs/decisions.md 59); the
+// result is the same either way. start() projects the initial wind.
 // Water is kept in a budget: what is aloft, what was collected on the ground and what crossed
 // open sides sum to the initial water to round-off.
 #pragma once
@@ -32,7 +36,7 @@ struct ModelSetup {
   bool rain = true;                                      ///< false: cloud only, no rain (reversible)
   /// the pressure solve stops where the root-mean-square divergence left in a cell,
   /// |Σ_f ±ρ₀_f u_f| / ρ₀, is below this (m/s), or at a relative residual of 1e-10; 0: the latter only
-  double pressure_tolerance = 1e-6;
+  double pressure_tolerance = 1e-5;
 };
 
 struct StepStats {

@@ -111,9 +111,13 @@ TEST(Model, MassesThatNeverMeetMakeNoCloud) {
   for (double x : m.moist.qc.v) qc = std::max(qc, x);
   EXPECT_EQ(qc, 0.0);
   // the tracers stay where they were and sum to 1 (no source, flux form) up to what the
-  // projection's divergence bound lets through: 1e-6 m/s per cell (root mean square) for 60
-  // steps moves the sum by ~3e-7 here; a broken flux moves it by O(1)
-  for (size_t c = 0; c < s.cells(); ++c) EXPECT_NEAR(m.tracers[0].v[c] + m.tracers[1].v[c], 1.0, 1e-5);
+  // projection's divergence bound δ lets through: a uniform field changes by at most
+  // Δt·δ/Δx a step where the divergence left is δ/Δx, so by N·Δt·δ/Δx in N steps if every
+  // step's added up (3e-5 here; measured 9e-6); a broken flux moves it by O(1)
+  double worst = 0;
+  for (size_t c = 0; c < s.cells(); ++c) worst = std::max(worst, std::fabs(m.tracers[0].v[c] + m.tracers[1].v[c] - 1.0));
+  std::printf("[ tracers ] 60 steps at the default divergence bound: max |sum - 1| = %.2e\n", worst);
+  EXPECT_LT(worst, 60 * 5.0 * set.pressure_tolerance / s.dx);
 }
 
 }  // namespace

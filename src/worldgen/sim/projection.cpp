@@ -55,7 +55,8 @@ struct PressureProjection::Impl {
   int64_t n = 0;
   double tolerance = 1e-10;  // relative: ‖r‖₂ ≤ tolerance·‖b‖₂
   double absolute = 0.0;     // ‖r‖₂ ≤ absolute (same units as b), 0: none
-  std::vector<double> psi;   // per unknown (fluid cell)
+  std::vector<double> psi;       // per unknown (fluid cell): the last solve's; empty before the first
+  std::vector<double> psi_prev;  // the solve before that one's; empty before the second
   std::vector<int> component;          // per unknown: its connected body of air
   std::vector<int64_t> component_size;
   HYPRE_StructGrid grid = nullptr;
@@ -182,7 +183,6 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
     for (int j = 0; j < shape.ny; ++j) rho += base.rho_cell[size_t(j)] / shape.ny;
     m->absolute = divergence_tolerance * rho * std::sqrt(double(m->n));
   }
-  m->psi.assign(size_t(m->n), 0.0);
   ensure_hypre();
   const GridShape& g = shape;
   m->hi[0] = g.nx - 1, m->hi[1] = g.ny - 1, m->hi[2] = g.nz - 1;
@@ -261,10 +261,14 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
 PressureProjection::~PressureProjection() = default;
 
 std::vector<double> PressureProjection::potential() const { return m->psi; }
+std::vector<double> PressureProjection::previous_potential() const { return m->psi_prev; }
 
-void PressureProjection::set_potential(const std::vector<double>& psi) {
-  if (int64_t(psi.size()) != int64_t(m->n)) throw std::invalid_argument("PressureProjection::set_potential: wrong size");
+void PressureProjection::set_potential(const std::vector<double>& psi, const std::vector<double>& previous) {
+  if ((!psi.empty() && int64_t(psi.size()) != int64_t(m->n)) || (!previous.empty() && int64_t(previous.size()) != int64_t(m->n)) ||
+      (psi.empty() && !previous.empty()))
+    throw std::invalid_argument("PressureProjection::set_potential: wrong size");
   m->psi = psi;
+  m->psi_prev = previous;
 }
 
 void PressureProjection::apply_walls(FaceVelocity& u) const {
@@ -360,7 +364,9 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
         double d = 0.0;
         m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool, int) { d += sign * rho * *slot; });
         b[c] = -d;
-        x[c] = m->psi[size_t(r)];  // the warm start
+        // the warm start: ψ extrapolated linearly from the last two solves (ψ changes smoothly
+        // from step to step; the error left is second order in Δt)
+        x[c] = m->psi.empty() ? 0.0 : m->psi_prev.empty() ? m->psi[size_t(r)] : 2.0 * m->psi[size_t(r)] - m->psi_prev[size_t(r)];
         sums[size_t(m->component[size_t(r)])] += b[c];
       }
   // consistent per body of air: its net outflow is 0 (closed, or balanced open faces) up to
@@ -389,6 +395,8 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
   st.residual = res;
   st.converged = m->met(res, b_norm);
   HYPRE_StructVectorGetBoxValues(m->x, m->lo, m->hi, x.data());
+  m->psi_prev.swap(m->psi);
+  m->psi.resize(size_t(m->n));
   // the gauge: ψ's mean over each body of air is 0 (the solve leaves it free)
   std::fill(sums.begin(), sums.end(), 0.0);
   for (size_t c = 0; c < x.size(); ++c)

@@ -10,8 +10,9 @@
 // Solved by HYPRE's conjugate gradients preconditioned by its structured-grid multigrid
 // (PFMG; diagonal scaling where that does not converge), to a relative residual of 1e-10 or
 // a root-mean-square divergence below a given bound, whichever comes first, warm-started
-// from the previous step's ψ; one MPI rank and one thread, so that the wind does not depend
-// on the thread count (docs/decisions.md 46).
+// from the last two solves' ψ extrapolated in time (2ψⁿ − ψⁿ⁻¹: a quarter fewer iterations
+// than ψⁿ alone); one MPI rank and one thread, so that the wind does not depend on the
+// thread count (docs/decisions.md 46).
 #pragma once
 
 #include <memory>
@@ -48,10 +49,12 @@ class PressureProjection {
   /// through them is zero, which the
   /// Neumann problem needs. project() calls it first.
   void balance_open_faces(FaceVelocity& u) const;
-  /// @brief The last solve's ψ (the next solve's warm start), one value per fluid cell; a
-  /// resumed run restores it so that it continues bit for bit.
+  /// @brief The last solve's ψ, one value per fluid cell, and the one before it (empty
+  /// before the second solve): the next solve's warm start. A resumed run restores both so
+  /// that it continues bit for bit.
   std::vector<double> potential() const;
-  void set_potential(const std::vector<double>& psi);
+  std::vector<double> previous_potential() const;
+  void set_potential(const std::vector<double>& psi, const std::vector<double>& previous = {});
 
  private:
   struct Impl;
