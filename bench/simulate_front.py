@@ -45,6 +45,8 @@ def run(cell, duration, interval, threads):
         subprocess.run([str(WORLDGEN), "simulate", str(scene), "--out", str(pathlib.Path(tmp) / "out"), "--threads", str(threads),
                         "--report", str(report)], check=True, capture_output=True, text=True)
         r = json.loads(report.read_text())
+        frames = sorted((pathlib.Path(tmp) / "out").glob("frame_*.json"))[1:]
+        iters = [json.loads(f.read_text())["solver_iterations"]["mean"] for f in frames]
     cells = r["cells"]
     per_min = r["step_seconds"] / (r["simulated_seconds"] / 60.0)
     ph = r["phase_seconds"]
@@ -53,7 +55,11 @@ def run(cell, duration, interval, threads):
           f"{r['steps']} steps for {r['simulated_seconds']:g} s simulated, {threads} threads")
     print(f"  {per_min:.2f} s per simulated minute (steps only; {r['seconds']:.1f} s wall with setup and output), "
           f"{r['cell_updates_per_second'] / 1e6:.3f} M cell updates/s")
-    print("  phases: " + ", ".join(f"{k} {v / total * 100:.0f} %" for k, v in ph.items()))
+    # the scalars (transport, physics) run beside the projection with two threads or more,
+    # so the phases' sum exceeds the step time there
+    print("  phases, ms per step: " + ", ".join(f"{k} {v / r['steps'] * 1e3:.0f}" for k, v in ph.items()) +
+          f" (sum {total / r['steps'] * 1e3:.0f}, step {r['step_seconds'] / r['steps'] * 1e3:.0f}: transport and physics run beside the projection)")
+    print(f"  pressure solver: {sum(iters) / max(len(iters), 1):.1f} iterations a step")
     print(f"  one simulated hour: {per_min * 60:.0f} s (target < 60 s at 250 m); max water drift {r['max_water_drift']:.1e}")
     return per_min
 

@@ -228,118 +228,141 @@ Inflows tabulate(const InflowValue& f, const Setup& st) {
   return in;
 }
 
-struct FaceFluxes {
-  std::vector<double> gx, gy, gz;  // kg of q over dt per face, positive along +x / +y / +z
-};
-
 /// An open side's face: the inflow value coming in, the adjacent cell's value going out.
 inline double open_side_flux(double F, bool low_side, double q_in, double q_cell) {
   return F * ((F > 0.0) == low_side ? q_in : q_cell);
 }
 
-/// G for every face from the cell values q (finite everywhere: solid cells hold 0).
+/// The fluxes through the open sides' faces in one stage (kg of q over dt, positive along
+/// +x / +z), per row: x sides indexed k·ny + j, z sides j·nx + i.
+struct SideFluxes {
+  std::vector<double> x0, x1, z0, z1;
+};
+
+/// G = F · q_face along the rows of faces, from the cell values q (finite everywhere: solid
+/// cells hold 0). Each writes one row of faces.
 template <Limiter L>
-void face_fluxes(const Setup& st, const double* q, const Inflows& in, FaceFluxes& g) {
+struct RowFluxes {
+  const Setup& st;
+  const double* q;
+  const Inflows& in;
+  int nx, ny, nz;
+  size_t layer;
+
+  /// x faces 0 … nx of row (j, k): face i reads cells i − 2 … i + 1, pad[i … i + 3]
+  void x(int j, int k, std::vector<double>& pad, double* G) const {
+    const size_t row = st.s.index(0, j, k);
+    std::copy_n(q + row, nx, pad.begin() + 2);
+    if (st.px)
+      for (int e : {-2, -1, nx, nx + 1}) pad[size_t(e + 2)] = q[row + size_t(along(e, nx, true))];
+    const double* F = &st.fx[st.ux(0, j, k)];
+    face_line<L>(size_t(nx) + 1, F, &st.ox[st.ux(0, j, k)], pad.data(), pad.data() + 1, pad.data() + 2, pad.data() + 3, G);
+    if (!st.px) {
+      G[0] = open_side_flux(F[0], true, in.side[0][size_t(j)], q[row]);
+      G[nx] = open_side_flux(F[nx], false, in.side[1][size_t(j)], q[row + size_t(nx - 1)]);
+    }
+  }
+  /// y faces of face row jf (between cell rows jf − 1 and jf) in layer k; the walls jf = 0
+  /// and jf = ny carry nothing. Rows jf − 2 … jf + 1, a missing one replaced by one there.
+  void y(int jf, int k, double* G) const {
+    if (jf == 0 || jf == ny) {
+      std::fill_n(G, nx, 0.0);
+      return;
+    }
+    const double* rL = q + st.s.index(0, jf - 1, k);
+    const double* rR = q + st.s.index(0, jf, k);
+    face_line<L>(size_t(nx), &st.fy[st.vy(0, jf, k)], &st.oy[st.vy(0, jf, k)], jf >= 2 ? rL - nx : rL, rL, rR,
+                 jf + 1 < ny ? rR + nx : rR, G);
+  }
+  /// z faces of face layer kk (between cell layers kk − 1 and kk; periodic: layer nz is 0),
+  /// row j
+  void z(int kk, int j, double* G) const {
+    const double* Fz = &st.fz[st.wz(0, j, kk)];
+    const Stencil t = stencil(kk, nz, st.pz);
+    auto layer_row = [&](int c, int fallback) { return q + size_t(c >= 0 ? c : fallback) * layer + size_t(j) * size_t(nx); };
+    const double* zL = layer_row(t.L, t.R);
+    const double* zR = layer_row(t.R, t.L);
+    face_line<L>(size_t(nx), Fz, &st.oz[st.wz(0, j, kk)], layer_row(t.LL, t.L >= 0 ? t.L : t.R), zL, zR,
+                 layer_row(t.RR, t.R >= 0 ? t.R : t.L), G);
+    if (!st.pz && (kk == 0 || kk == nz)) {
+      const double qin = in.side[kk == 0 ? 2 : 3][size_t(j)];
+      const double* cell = kk == 0 ? zR : zL;
+      for (int i = 0; i < nx; ++i) G[i] = open_side_flux(Fz[i], kk == 0, qin, cell[i]);
+    }
+  }
+};
+
+/// One forward-Euler stage, fused: out = qs + divergence of G(q) (average = false), or
+/// ½ q0 + ½ (qs + divergence of G(q)); fluid cells only. The fluxes are made row by row and
+/// used at once, never stored whole (the transport is bound by memory traffic): each slab of
+/// layers keeps the z fluxes of its current layer's bottom and top, each row the y fluxes of
+/// its bottom and top. A face's flux is the same number whichever cell or slab computes it, so
+/// what leaves one cell enters its neighbour exactly. Records the open sides' fluxes.
+template <Limiter L>
+void stage(const Setup& st, const double* q, const Inflows& in, const double* q0, const double* qs, double* out, bool average,
+           SideFluxes& sides) {
   const GridShape& s = st.s;
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   const size_t layer = size_t(nx) * size_t(ny);
-  parallel_for(size_t(nz), 1, [&](size_t k0, size_t k1) {
-    std::vector<double> pad(size_t(nx) + 4, 0.0);  // a row of cells with two more each side
+  const RowFluxes<L> rows{st, q, in, nx, ny, nz, layer};
+  // slabs of several layers, so that few z faces are computed twice (once by each slab)
+  parallel_for(size_t(nz), std::max<size_t>(1, size_t(nz) / 16), [&](size_t k0, size_t k1) {
+    const size_t n = size_t(nx);
+    std::vector<double> pad(n + 4, 0.0), gx(n + 1), gy_bottom(n), gy_top(n), gz_bottom(layer), gz_top(layer);
+    for (int j = 0; j < ny; ++j) rows.z(int(k0), j, &gz_bottom[size_t(j) * size_t(nx)]);
     for (int k = int(k0); k < int(k1); ++k) {
+      for (int j = 0; j < ny; ++j) rows.z(k + 1, j, &gz_top[size_t(j) * size_t(nx)]);
+      rows.y(0, k, gy_bottom.data());
       for (int j = 0; j < ny; ++j) {
-        const size_t row = s.index(0, j, k);
-        // x faces of row (j, k): face i reads cells i − 2 … i + 1, pad[i … i + 3]
-        std::copy_n(q + row, nx, pad.begin() + 2);
-        if (st.px)
-          for (int e : {-2, -1, nx, nx + 1}) pad[size_t(e + 2)] = q[row + size_t(along(e, nx, true))];
-        double* G = &g.gx[st.ux(0, j, k)];
-        const double* F = &st.fx[st.ux(0, j, k)];
-        face_line<L>(size_t(nx) + 1, F, &st.ox[st.ux(0, j, k)], pad.data(), pad.data() + 1, pad.data() + 2, pad.data() + 3, G);
+        rows.x(j, k, pad, gx.data());
         if (!st.px) {
-          G[0] = open_side_flux(F[0], true, in.side[0][size_t(j)], q[row]);
-          G[nx] = open_side_flux(F[nx], false, in.side[1][size_t(j)], q[row + size_t(nx - 1)]);
+          sides.x0[size_t(k) * size_t(ny) + size_t(j)] = gx[0];
+          sides.x1[size_t(k) * size_t(ny) + size_t(j)] = gx[size_t(nx)];
         }
-        // y faces of row j: rows j − 2 … j + 1, a missing one replaced by a row that is there
-        double* Gy = &g.gy[st.vy(0, j, k)];
-        if (j == 0) {
-          std::fill_n(Gy, nx, 0.0);
-          std::fill_n(&g.gy[st.vy(0, ny, k)], nx, 0.0);
-        } else {
-          const double* rL = q + s.index(0, j - 1, k);
-          const double* rR = q + row;
-          face_line<L>(size_t(nx), &st.fy[st.vy(0, j, k)], &st.oy[st.vy(0, j, k)], j >= 2 ? rL - nx : rL, rL, rR,
-                       j + 1 < ny ? rR + nx : rR, Gy);
+        rows.y(j + 1, k, gy_top.data());
+        const double inv_m = st.inv_mass[size_t(j)];
+        const double* gzb = &gz_bottom[size_t(j) * size_t(nx)];
+        const double* gzt = &gz_top[size_t(j) * size_t(nx)];
+        const size_t row = s.index(0, j, k);
+        for (int i = 0; i < nx; ++i) {
+          const size_t c = row + size_t(i);
+          if (!st.fluid(c)) continue;
+          const double net = (gx[size_t(i)] - gx[size_t(i) + 1]) + (gy_bottom[size_t(i)] - gy_top[size_t(i)]) + (gzb[i] - gzt[i]);
+          const double value = qs[c] + net * inv_m;
+          out[c] = average ? 0.5 * q0[c] + 0.5 * value : value;
         }
-        // z faces of layer k (and of layer nz, by the last slab)
-        for (int kk = k; kk <= (k + 1 == nz ? nz : k); ++kk) {
-          double* Gz = &g.gz[st.wz(0, j, kk)];
-          const double* Fz = &st.fz[st.wz(0, j, kk)];
-          const Stencil t = stencil(kk, nz, st.pz);
-          auto layer_row = [&](int c, int fallback) { return q + size_t(c >= 0 ? c : fallback) * layer + size_t(j) * size_t(nx); };
-          const double* zL = layer_row(t.L, t.R);
-          const double* zR = layer_row(t.R, t.L);
-          face_line<L>(size_t(nx), Fz, &st.oz[st.wz(0, j, kk)], layer_row(t.LL, t.L >= 0 ? t.L : t.R), zL, zR,
-                       layer_row(t.RR, t.R >= 0 ? t.R : t.L), Gz);
-          if (!st.pz && (kk == 0 || kk == nz)) {
-            const double qin = in.side[kk == 0 ? 2 : 3][size_t(j)];
-            const double* cell = kk == 0 ? zR : zL;
-            for (int i = 0; i < nx; ++i) Gz[i] = open_side_flux(Fz[i], kk == 0, qin, cell[i]);
-          }
-        }
+        gy_bottom.swap(gy_top);
       }
+      if (!st.pz && k == 0) std::copy(gz_bottom.begin(), gz_bottom.end(), sides.z0.begin());
+      if (!st.pz && k == nz - 1) std::copy(gz_top.begin(), gz_top.end(), sides.z1.begin());
+      gz_bottom.swap(gz_top);
     }
   });
 }
 
-void face_fluxes(const Setup& st, const double* q, const Inflows& in, FaceFluxes& g) {
+void stage(const Setup& st, const double* q, const Inflows& in, const double* q0, const double* qs, double* out, bool average,
+           SideFluxes& sides) {
   switch (st.limiter) {
-    case Limiter::Koren: return face_fluxes<Limiter::Koren>(st, q, in, g);
-    case Limiter::MonotonizedCentral: return face_fluxes<Limiter::MonotonizedCentral>(st, q, in, g);
-    case Limiter::VanLeer: return face_fluxes<Limiter::VanLeer>(st, q, in, g);
-    case Limiter::Minmod: return face_fluxes<Limiter::Minmod>(st, q, in, g);
+    case Limiter::Koren: return stage<Limiter::Koren>(st, q, in, q0, qs, out, average, sides);
+    case Limiter::MonotonizedCentral: return stage<Limiter::MonotonizedCentral>(st, q, in, q0, qs, out, average, sides);
+    case Limiter::VanLeer: return stage<Limiter::VanLeer>(st, q, in, q0, qs, out, average, sides);
+    case Limiter::Minmod: return stage<Limiter::Minmod>(st, q, in, q0, qs, out, average, sides);
   }
 }
 
 /// The mass entering through open sides in one stage, summed in a fixed order.
-double boundary_mass(const Setup& st, const FaceFluxes& g) {
-  const GridShape& s = st.s;
+double boundary_mass(const Setup& st, const SideFluxes& b) {
   CompensatedSum sum;
   if (!st.px)
-    for (int k = 0; k < s.nz; ++k)
-      for (int j = 0; j < s.ny; ++j) sum.add(g.gx[st.ux(0, j, k)]), sum.add(-g.gx[st.ux(s.nx, j, k)]);
+    for (size_t r = 0; r < b.x0.size(); ++r) sum.add(b.x0[r]), sum.add(-b.x1[r]);
   if (!st.pz)
-    for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) sum.add(g.gz[st.wz(i, j, 0)]), sum.add(-g.gz[st.wz(i, j, s.nz)]);
+    for (size_t r = 0; r < b.z0.size(); ++r) sum.add(b.z0[r]), sum.add(-b.z1[r]);
   return sum.value();
-}
-
-/// out = qs + divergence of G (average = false), or ½ q0 + ½ (qs + divergence of G); fluid cells only.
-void update_cells(const Setup& st, const FaceFluxes& g, const double* q0, const double* qs, double* out, bool average) {
-  const GridShape& s = st.s;
-  parallel_for(size_t(s.nz), 1, [&](size_t k0, size_t k1) {
-    for (int k = int(k0); k < int(k1); ++k)
-      for (int j = 0; j < s.ny; ++j) {
-        const double inv_m = st.inv_mass[size_t(j)];
-        const double* gx = &g.gx[st.ux(0, j, k)];
-        const double* gyb = &g.gy[st.vy(0, j, k)];
-        const double* gyt = &g.gy[st.vy(0, j + 1, k)];
-        const double* gzb = &g.gz[st.wz(0, j, k)];
-        const double* gzt = &g.gz[st.wz(0, j, k + 1)];
-        const size_t row = s.index(0, j, k);
-        for (int i = 0; i < s.nx; ++i) {
-          const size_t c = row + size_t(i);
-          if (!st.fluid(c)) continue;
-          const double net = (gx[i] - gx[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
-          const double stage = qs[c] + net * inv_m;
-          out[c] = average ? 0.5 * q0[c] + 0.5 * stage : stage;
-        }
-      }
-  });
 }
 
 /// The buffers of one call, reused field after field.
 struct Work {
-  FaceFluxes g;
+  SideFluxes sides;
   std::vector<double> q1;     // the first stage; its solid cells stay 0
   std::vector<double> clean;  // the field with its solid cells read as 0 (only with solids)
 };
@@ -354,15 +377,17 @@ double step(const Setup& st, ScalarField& field, const InflowValue& inflow, Work
   double* q = field.v.data();
   const double* src = q;
   if (st.solid) {  // whatever the caller keeps in solid cells never enters a sum
-    for (size_t c = 0; c < st.s.cells(); ++c) w.clean[c] = st.solid[c] ? 0.0 : q[c];
+    const size_t layer = size_t(st.s.nx) * size_t(st.s.ny);
+    parallel_for(size_t(st.s.nz), 1, [&](size_t k0, size_t k1) {
+      for (size_t c = k0 * layer; c < k1 * layer; ++c) w.clean[c] = st.solid[c] ? 0.0 : q[c];
+    });
     src = w.clean.data();
   }
-  face_fluxes(st, src, in, w.g);  // stage 1: q1 = q + L(q)
-  const double b0 = boundary_mass(st, w.g);
-  update_cells(st, w.g, src, src, w.q1.data(), false);
-  face_fluxes(st, w.q1.data(), in, w.g);  // stage 2: q = ½ q + ½ (q1 + L(q1)), in place (each cell reads only its own q)
-  const double b1 = boundary_mass(st, w.g);
-  update_cells(st, w.g, src, w.q1.data(), q, true);
+  stage(st, src, in, src, src, w.q1.data(), false, w.sides);  // stage 1: q1 = q + L(q)
+  const double b0 = boundary_mass(st, w.sides);
+  // stage 2: q = ½ q + ½ (q1 + L(q1)), in place (each cell reads only its own q)
+  stage(st, w.q1.data(), in, src, w.q1.data(), q, true, w.sides);
+  const double b1 = boundary_mass(st, w.sides);
   return 0.5 * b0 + 0.5 * b1;
 }
 
@@ -402,7 +427,8 @@ std::vector<double> advect(std::span<const AdvectField> fields, const FaceVeloci
     return mass;
   }
   const Setup st = make_setup(vel, domain, dt);
-  Work w{{std::vector<double>(st.fx.size()), std::vector<double>(st.fy.size()), std::vector<double>(st.fz.size())},
+  const size_t xs = st.px ? 0 : size_t(st.s.nz) * size_t(st.s.ny), zs = st.pz ? 0 : size_t(st.s.ny) * size_t(st.s.nx);
+  Work w{{std::vector<double>(xs), std::vector<double>(xs), std::vector<double>(zs), std::vector<double>(zs)},
          std::vector<double>(st.s.cells(), 0.0), std::vector<double>(st.solid ? st.s.cells() : 0)};
   for (size_t f = 0; f < fields.size(); ++f) {
     WG_CHECK_MSG(fields[f].q != nullptr, "advect: field {} is null", f);

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
+
+#include <worldgen/core/parallel.h>
 
 namespace wg::sim {
 
@@ -26,85 +29,109 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
   const GridShape& g = s.qv.shape;
   const double V = g.cell_volume(), lc = kc.Lv / kc.cp;
   MicrophysicsStats st;
+  // per layer k (parallel: cells and columns are independent), summed in layer order after,
+  // so the figures do not depend on the thread count
+  struct Layer {
+    double condensed = 0, rain_formed = 0, evaporated = 0, precipitated = 0, vmax = 0;
+  };
+  std::vector<Layer> layers(size_t(g.nz));
   // --- phase changes, cell by cell ---
-  for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j) {
-      const double rho = base.rho_cell[size_t(j)], p = base.p_cell[size_t(j)], pi = base.exner_cell[size_t(j)];
-      for (int i = 0; i < g.nx; ++i) {
-        if (solid.at(i, j, k)) continue;
-        const size_t c = g.index(i, j, k);
-        double qv = s.qv.v[c], qc = s.qc.v[c], qr = s.qr.v[c];
-        double T = s.theta.v[c] * pi;
-        // autoconversion and accretion, implicit in q_r (DCMIP):
-        // q_c' = (q_c − Δt·0.001·max(q_c − 0.001, 0)) / (1 + Δt·2.2·q_r^0.875)
-        const double qc_new = (qc - dt * std::max(0.001 * (qc - 0.001), 0.0)) / (1.0 + dt * 2.2 * std::pow(std::max(qr, 0.0), 0.875));
-        const double prod = rain ? std::clamp(qc - qc_new, 0.0, qc) : 0.0;
-        qc -= prod;
-        qr += prod;
-        st.rain_formed += rho * prod * V;
-        // rain evaporation: at most the rain there is and what saturates the air (linearised)
-        const double qvs = saturation_mixing_ratio(T, p);
-        if (qr > 0.0 && qv < qvs) {
-          const double d = T - 36.0, dqs = qvs * 17.27 * 237.0 / (d * d);
-          const double to_saturate = (qvs - qv) / (1.0 + lc * dqs);
-          const double ern = std::min({dt * rain_evaporation_rate(rho, qr, qv, qvs, p), qr, to_saturate});
-          qr -= ern;
-          qv += ern;
-          T -= lc * ern;
-          st.evaporated += rho * ern * V;
+  parallel_for(size_t(g.nz), 1, [&](size_t k0, size_t k1) {
+    for (int k = int(k0); k < int(k1); ++k) {
+      Layer& L = layers[size_t(k)];
+      for (int j = 0; j < g.ny; ++j) {
+        const double rho = base.rho_cell[size_t(j)], p = base.p_cell[size_t(j)], pi = base.exner_cell[size_t(j)];
+        for (int i = 0; i < g.nx; ++i) {
+          if (solid.at(i, j, k)) continue;
+          const size_t c = g.index(i, j, k);
+          double qv = s.qv.v[c], qc = s.qc.v[c], qr = s.qr.v[c];
+          double T = s.theta.v[c] * pi;
+          // autoconversion and accretion, implicit in q_r (DCMIP):
+          // q_c' = (q_c − Δt·0.001·max(q_c − 0.001, 0)) / (1 + Δt·2.2·q_r^0.875)
+          const double qc_new =
+              (qc - dt * std::max(0.001 * (qc - 0.001), 0.0)) / (1.0 + dt * 2.2 * std::pow(std::max(qr, 0.0), 0.875));
+          const double prod = rain ? std::clamp(qc - qc_new, 0.0, qc) : 0.0;
+          qc -= prod;
+          qr += prod;
+          L.rain_formed += rho * prod * V;
+          // rain evaporation: at most the rain there is and what saturates the air (linearised)
+          const double qvs = saturation_mixing_ratio(T, p);
+          if (qr > 0.0 && qv < qvs) {
+            const double d = T - 36.0, dqs = qvs * 17.27 * 237.0 / (d * d);
+            const double to_saturate = (qvs - qv) / (1.0 + lc * dqs);
+            const double ern = std::min({dt * rain_evaporation_rate(rho, qr, qv, qvs, p), qr, to_saturate});
+            qr -= ern;
+            qv += ern;
+            T -= lc * ern;
+            L.evaporated += rho * ern * V;
+          }
+          // cloud: saturation adjustment to convergence
+          const double qv_before = qv;
+          const Adjusted a = saturation_adjustment(T, qv, qc, p, kc);
+          T = a.T;
+          qv = a.qv;
+          qc = a.qc;
+          L.condensed += rho * (qv_before - qv) * V;
+          s.qv.v[c] = qv;
+          s.qc.v[c] = qc;
+          s.qr.v[c] = qr;
+          s.theta.v[c] = T / pi;
         }
-        // cloud: saturation adjustment to convergence
-        const double qv_before = qv;
-        const Adjusted a = saturation_adjustment(T, qv, qc, p, kc);
-        T = a.T;
-        qv = a.qv;
-        qc = a.qc;
-        st.condensed += rho * (qv_before - qv) * V;
-        s.qv.v[c] = qv;
-        s.qc.v[c] = qc;
-        s.qr.v[c] = qr;
-        s.theta.v[c] = T / pi;
       }
     }
+  });
   // --- sedimentation of rain, per column, flux form, sub-cycled ---
   const double rho_s = base.rho_cell[0];
+  parallel_for(size_t(g.nz), 1, [&](size_t k0, size_t k1) {
+    for (int k = int(k0); k < int(k1); ++k)
+      for (int j = 0; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i) {
+          const size_t c = g.index(i, j, k);
+          if (!solid.at(i, j, k))
+            layers[size_t(k)].vmax = std::max(layers[size_t(k)].vmax, rain_terminal_velocity(base.rho_cell[size_t(j)], s.qr.v[c], rho_s));
+        }
+  });
   double vmax = 0.0;
-  for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i) {
-        const size_t c = g.index(i, j, k);
-        if (!solid.at(i, j, k)) vmax = std::max(vmax, rain_terminal_velocity(base.rho_cell[size_t(j)], s.qr.v[c], rho_s));
-      }
+  for (const Layer& L : layers) vmax = std::max(vmax, L.vmax);
   const int n = std::max(1, int(std::ceil(vmax * dt / (0.8 * g.dx))));
   st.sediment_substeps = n;
   const double h = dt / n, area = g.dx * g.dx;
-  std::vector<double> flux(size_t(g.ny));  // kg leaving each cell of a column downward
-  for (int sub = 0; sub < n && vmax > 0.0; ++sub)
-    for (int k = 0; k < g.nz; ++k)
-      for (int i = 0; i < g.nx; ++i) {
-        for (int j = 0; j < g.ny; ++j) {
-          const size_t c = g.index(i, j, k);
-          flux[size_t(j)] = 0.0;
-          if (solid.at(i, j, k) || s.qr.v[c] <= 0.0) continue;
-          const double rho = base.rho_cell[size_t(j)];
-          const double mass = rho * s.qr.v[c] * V;
-          // upwind: the cell's rain through its bottom face, at most all of it
-          flux[size_t(j)] = std::min(mass, rho * s.qr.v[c] * rain_terminal_velocity(rho, s.qr.v[c], rho_s) * area * h);
-        }
-        for (int j = 0; j < g.ny; ++j) {
-          const double f = flux[size_t(j)];
-          if (f <= 0.0) continue;
-          const size_t c = g.index(i, j, k);
-          s.qr.v[c] -= f / (base.rho_cell[size_t(j)] * V);
-          if (s.qr.v[c] < 0.0) s.qr.v[c] = 0.0;  // round-off of "all of it"
-          if (j == 0 || solid.at(i, j - 1, k)) {
-            precipitation[size_t(k) * size_t(g.nx) + size_t(i)] += f;  // the ground or a solid face
-            st.precipitated += f;
-          } else {
-            s.qr.v[g.index(i, j - 1, k)] += f / (base.rho_cell[size_t(j - 1)] * V);
+  if (vmax > 0.0)
+    parallel_for(size_t(g.nz), 1, [&](size_t k0, size_t k1) {
+      std::vector<double> flux(size_t(g.ny));  // kg leaving each cell of a column downward
+      for (int k = int(k0); k < int(k1); ++k)
+        for (int sub = 0; sub < n; ++sub)  // columns are independent: each sub-cycles on its own
+          for (int i = 0; i < g.nx; ++i) {
+            for (int j = 0; j < g.ny; ++j) {
+              const size_t c = g.index(i, j, k);
+              flux[size_t(j)] = 0.0;
+              if (solid.at(i, j, k) || s.qr.v[c] <= 0.0) continue;
+              const double rho = base.rho_cell[size_t(j)];
+              const double mass = rho * s.qr.v[c] * V;
+              // upwind: the cell's rain through its bottom face, at most all of it
+              flux[size_t(j)] = std::min(mass, rho * s.qr.v[c] * rain_terminal_velocity(rho, s.qr.v[c], rho_s) * area * h);
+            }
+            for (int j = 0; j < g.ny; ++j) {
+              const double f = flux[size_t(j)];
+              if (f <= 0.0) continue;
+              const size_t c = g.index(i, j, k);
+              s.qr.v[c] -= f / (base.rho_cell[size_t(j)] * V);
+              if (s.qr.v[c] < 0.0) s.qr.v[c] = 0.0;  // round-off of "all of it"
+              if (j == 0 || solid.at(i, j - 1, k)) {
+                precipitation[size_t(k) * size_t(g.nx) + size_t(i)] += f;  // the ground or a solid face
+                layers[size_t(k)].precipitated += f;
+              } else {
+                s.qr.v[g.index(i, j - 1, k)] += f / (base.rho_cell[size_t(j - 1)] * V);
+              }
+            }
           }
-        }
-      }
+    });
+  for (const Layer& L : layers) {
+    st.condensed += L.condensed;
+    st.rain_formed += L.rain_formed;
+    st.evaporated += L.evaporated;
+    st.precipitated += L.precipitated;
+  }
   return st;
 }
 
