@@ -437,6 +437,27 @@ std::vector<double> advect(std::span<const AdvectField> fields, const FaceVeloci
   return mass;
 }
 
+std::vector<std::vector<double>> advect_substepped(std::span<const AdvectField> fields, const FaceVelocity& vel,
+                                                   const AdvectDomain& domain, double dt, int substeps) {
+  WG_CHECK_MSG(substeps >= 1, "advect: {} sub-steps", substeps);
+  std::vector<std::vector<double>> mass(size_t(substeps), std::vector<double>(fields.size(), 0.0));
+  const double h = dt / substeps;
+  if (fields.empty() || h == 0.0) {
+    check_inputs(vel, domain, h);
+    return mass;
+  }
+  const Setup st = make_setup(vel, domain, h);
+  const size_t xs = st.px ? 0 : size_t(st.s.nz) * size_t(st.s.ny), zs = st.pz ? 0 : size_t(st.s.ny) * size_t(st.s.nx);
+  Work w{{std::vector<double>(xs), std::vector<double>(xs), std::vector<double>(zs), std::vector<double>(zs)},
+         std::vector<double>(st.s.cells(), 0.0), std::vector<double>(st.solid ? st.s.cells() : 0)};
+  for (int sub = 0; sub < substeps; ++sub)
+    for (size_t f = 0; f < fields.size(); ++f) {
+      WG_CHECK_MSG(fields[f].q != nullptr, "advect: field {} is null", f);
+      mass[size_t(sub)][f] = step(st, *fields[f].q, fields[f].inflow, w);
+    }
+  return mass;
+}
+
 double advect(ScalarField& q, const FaceVelocity& vel, const AdvectDomain& domain, double dt, const InflowValue& inflow) {
   const AdvectField one{&q, inflow};
   return advect(std::span<const AdvectField>(&one, 1), vel, domain, dt)[0];

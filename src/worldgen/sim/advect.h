@@ -92,6 +92,12 @@ double advect(ScalarField& q, const FaceVelocity& vel, const AdvectDomain& domai
 std::vector<double> advect(std::span<const AdvectField> fields, const FaceVelocity& vel,
                            const AdvectDomain& domain, double dt);
 
+/// @brief `substeps` equal steps of dt / substeps of the fields in one velocity, the mass
+/// fluxes made once for all of them; element [s][f] is field f's boundary mass in sub-step s.
+/// The same bytes as as many calls of `advect` above.
+std::vector<std::vector<double>> advect_substepped(std::span<const AdvectField> fields, const FaceVelocity& vel,
+                                                   const AdvectDomain& domain, double dt, int substeps);
+
 /// @brief Σ ρ₀_cell(j) · q · dx³ over the fluid cells, summed in index order (k, j, i), kg.
 double total_mass(const ScalarField& q, const AdvectDomain& domain);
 

@@ -435,6 +435,23 @@ TEST(Advect, SeveralFieldsAtOnceMatchOneAtATime) {
   EXPECT_EQ(std::memcmp(c.v.data(), c1.v.data(), c.v.size() * sizeof(double)), 0);
 }
 
+TEST(Advect, SubSteppedMatchesOneCallPerSubStep) {
+  const BaseState b = anelastic_base(kBox);
+  FaceVelocity v = solenoidal_velocity(kBox, b, 16);
+  AdvectDomain d{&b};
+  d.z = Lateral::Open;
+  scale(v, 1.2 / max_courant(v, d, 3.0));  // three sub-steps of C = 0.4
+  ScalarField a = random_field(kBox, 5, 0.0, 1.0), c = random_field(kBox, 6, 0.0, 1.0);
+  ScalarField a1 = a, c1 = c;
+  const InflowValue ia = [](Side, int j) { return 0.2 + 0.01 * j; };
+  const AdvectField both[] = {{&a, ia}, {&c, {}}}, both1[] = {{&a1, ia}, {&c1, {}}};
+  const std::vector<std::vector<double>> m = advect_substepped(both, v, d, 3.0, 3);
+  ASSERT_EQ(m.size(), 3u);
+  for (int sub = 0; sub < 3; ++sub) EXPECT_EQ(m[size_t(sub)], advect(both1, v, d, 1.0)) << sub;
+  EXPECT_EQ(std::memcmp(a.v.data(), a1.v.data(), a.v.size() * sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(c.v.data(), c1.v.data(), c.v.size() * sizeof(double)), 0);
+}
+
 TEST(Advect, SameBytesWhateverTheThreadCount) {
   const BaseState b = anelastic_base(kBox);
   FaceVelocity v = solenoidal_velocity(kBox, b, 15);

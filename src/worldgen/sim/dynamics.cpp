@@ -189,12 +189,14 @@ void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, 
     const double tv = s.theta.v[c] * (1.0 + 0.61 * s.qv.v[c]), tb = theta_v_bar[size_t(j)];
     return k.g * (tv - tb) / tb - k.g * (s.qc.v[c] + s.qr.v[c]);
   };
-  for (int kk = 0; kk < g.nz; ++kk)
-    for (int j = 1; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i) {
-        if (solid.at(i, j, kk) || solid.at(i, j - 1, kk)) continue;
-        u.v[u.iv(i, j, kk)] += dt * 0.5 * (B(i, j - 1, kk) + B(i, j, kk));
-      }
+  wg::parallel_for(size_t(g.nz), 1, [&](size_t k0, size_t k1) {
+    for (int kk = int(k0); kk < int(k1); ++kk)
+      for (int j = 1; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i) {
+          if (solid.at(i, j, kk) || solid.at(i, j - 1, kk)) continue;
+          u.v[u.iv(i, j, kk)] += dt * 0.5 * (B(i, j - 1, kk) + B(i, j, kk));
+        }
+  });
 }
 
 }  // namespace wg::sim

@@ -214,13 +214,12 @@ StepStats Model::step(double dt) {
       const int ny = m_shape.ny;
       af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
     }
-    const int n = advect_substeps(u_n, m_domain, dt);
+    const double courant = max_courant(u_n, m_domain, dt);
+    const int n = std::max(1, int(std::ceil(courant / kAdvectCourantLimit)));
     st.advect_substeps = n;
-    st.courant = max_courant(u_n, m_domain, dt / n);
-    for (int sub = 0; sub < n; ++sub) {
-      const std::vector<double> in = advect(af, u_n, m_domain, dt / n);
+    st.courant = courant / n;
+    for (const std::vector<double>& in : advect_substepped(af, u_n, m_domain, dt, n))
       for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
-    }
     st.seconds_transport = since(t1);
     t1 = Clock::now();
     st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain);
