@@ -80,9 +80,10 @@ int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double 
 /// carry `inflow(side, j)`, its outflow faces the adjacent cell's q.
 /// @return the mass of q that entered the box through open sides during dt, kg (negative when
 /// more left): Σ ρ₀ q dx³ after = before + return value, to round-off. 0 when all is periodic.
-/// Cost: two stages of three faces per cell, about 13 ms per step for one field of 64³ cells on
-/// one core of an x86-64-v3 build (20 M cells/s; 30 M/s per field when four share a call), and
-/// 60 to 70 bytes per cell of temporaries; parallel over k-slabs, the same bytes whatever the thread count.
+/// Cost: two stages of three faces per cell, about 9.3 ms per step for one field of 64³ cells
+/// on one core (28 M cells/s, `wg_bench_sim`, the AVX2 face loop), and about 45 bytes per cell
+/// of temporaries (the face fluxes are made row by row, not stored); parallel over k-slabs,
+/// the same bytes whatever the thread count.
 /// Positivity needs max_courant ≤ kAdvectCourantLimit and inflow values ≥ 0.
 double advect(ScalarField& q, const FaceVelocity& vel, const AdvectDomain& domain, double dt,
               const InflowValue& inflow = {});
