@@ -54,8 +54,10 @@ template <Limiter L>
 
 // The transport's inner loop, most of its time, compiled twice where the compiler can pick at
 // run time (GCC's function multi-versioning): for AVX2 (4 doubles a vector; without FMA, so
-// that both versions round alike) and for the baseline x86-64 the rest is built for (2).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+// that both versions round alike) and for the baseline x86-64 the rest is built for (2). Not
+// under the sanitizers: the ifunc resolver runs while the program is relocated, before their
+// runtimes are up (ThreadSanitizer's build crashed there).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__) && !defined(__SANITIZE_ADDRESS__)
 #define WG_FACE_LINE_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define WG_FACE_LINE_CLONES
