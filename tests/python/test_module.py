@@ -290,6 +290,9 @@ def test_ctrl_c_stops_a_render(tmp_path):
         sys.path.insert(0, {str(pathlib.Path(__file__).parent)!r})
         from test_module import SMALL
         scene = worldgen.Scene.from_dict(SMALL, file={str(tmp_path / 's.toml')!r})
+        # Python installs its Ctrl-C handler only where SIGINT was not ignored at its start, and
+        # a background job of a non-interactive shell starts with it ignored: install it here
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         threading.Timer(1.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
         t0 = time.perf_counter()
         try:
