@@ -421,24 +421,6 @@ int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double 
   return std::max(1, int(std::ceil(c / kAdvectCourantLimit)));
 }
 
-std::vector<double> advect(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain,
-                           double dt) {
-  std::vector<double> mass(fields.size(), 0.0);
-  if (fields.empty() || dt == 0.0) {
-    check_inputs(vel, domain, dt);
-    return mass;
-  }
-  const Setup st = make_setup(vel, domain, dt);
-  const size_t xs = st.px ? 0 : size_t(st.s.nz) * size_t(st.s.ny), zs = st.pz ? 0 : size_t(st.s.ny) * size_t(st.s.nx);
-  Work w{{std::vector<double>(xs), std::vector<double>(xs), std::vector<double>(zs), std::vector<double>(zs)},
-         std::vector<double>(st.s.cells(), 0.0), std::vector<double>(st.solid ? st.s.cells() : 0)};
-  for (size_t f = 0; f < fields.size(); ++f) {
-    WG_CHECK_MSG(fields[f].q != nullptr, "advect: field {} is null", f);
-    mass[f] = step(st, *fields[f].q, fields[f].inflow, w);
-  }
-  return mass;
-}
-
 std::vector<std::vector<double>> advect_substepped(std::span<const AdvectField> fields, const FaceVelocity& vel,
                                                    const AdvectDomain& domain, double dt, int substeps) {
   WG_CHECK_MSG(substeps >= 1, "advect: {} sub-steps", substeps);
@@ -458,6 +440,11 @@ std::vector<std::vector<double>> advect_substepped(std::span<const AdvectField> 
       mass[size_t(sub)][f] = step(st, *fields[f].q, fields[f].inflow, w);
     }
   return mass;
+}
+
+std::vector<double> advect(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain,
+                           double dt) {
+  return advect_substepped(fields, vel, domain, dt, 1)[0];  // dt / 1 is dt exactly
 }
 
 double advect(ScalarField& q, const FaceVelocity& vel, const AdvectDomain& domain, double dt, const InflowValue& inflow) {
