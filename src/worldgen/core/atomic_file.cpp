@@ -96,7 +96,9 @@ struct Janitor {
   void start() {
     tried = true;
     int p[2];
-    if (::pipe(p) != 0) return;
+    // both ends close on exec from the start: a program another thread starts between the
+    // pipe and the fork does not hold the write end open (the janitor itself only forks)
+    if (::pipe2(p, O_CLOEXEC) != 0) return;
     const pid_t child = ::fork();
     if (child < 0) {
       ::close(p[0]);
@@ -112,7 +114,6 @@ struct Janitor {
     int status = 0;
     while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
     }
-    ::fcntl(p[1], F_SETFD, FD_CLOEXEC);  // programs this process starts do not hold it open
     fd = p[1];
   }
 
