@@ -1,5 +1,5 @@
-// Bake throughput per volume kind: lattice voxels per second (items_per_second) and the
-// active voxels stored, for one thread and all threads (real time).
+// Bake throughput per volume kind: lattice voxels per second (items_per_second), the active
+// voxels stored and the bytes they take, for one thread and all threads (real time).
 #include <benchmark/benchmark.h>
 
 #include <worldgen/core/parallel.h>
@@ -29,10 +29,15 @@ model::HeightMap bench_map() {
 void run(benchmark::State& state, const model::Field& f, const Box3d& box, double voxel) {
   ThreadLimit limit(int(state.range(0)));
   const auto l = volume::Lattice::fit(box, voxel);
-  uint64_t active = 0;
-  for (auto _ : state) active = volume::bake(f, l, {}, {"bench", {}})->stats().active_voxels;
+  volume::BakeStats stats;
+  for (auto _ : state) stats = volume::bake(f, l, {}, {"bench", {}})->stats();
+  const uint64_t active = stats.active_voxels;
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(l.voxel_count()));
   state.counters["active_voxels"] = double(active);
+  // the baked grids' memory (density and the 16-bit class codes, with all tree nodes) per
+  // voxel stored in a leaf, and per active voxel (tiles count their voxels but cost a value)
+  state.counters["bytes_per_leaf_voxel"] = stats.leaf_nodes ? double(stats.memory_bytes) / double(stats.leaf_nodes * 512) : 0.0;
+  state.counters["bytes_per_active"] = active ? double(stats.memory_bytes) / double(active) : 0.0;
   state.counters["active_per_s"] = benchmark::Counter(double(active) * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 

@@ -55,6 +55,11 @@ typename GridT::Ptr in_file_frame(const typename GridT::Ptr& g, UpAxis up) {
   return c;
 }
 
+openvdb::Int32Grid::Ptr named(openvdb::Int32Grid::Ptr g, const char* name) {
+  g->setName(name);
+  return g;
+}
+
 std::string join(const std::vector<std::string>& v, char sep) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? std::string(1, sep) : std::string()) + v[i];
@@ -65,8 +70,10 @@ std::string join(const std::vector<std::string>& v, char sep) {
 void write_vdb(const fs::path& path, const volume::BakedVolume& v, const VdbFileInfo& info) {
   volume::ensure_openvdb();
   const volume::Grids& g = v.grids();
-  openvdb::GridPtrVec grids{in_file_frame<openvdb::FloatGrid>(g.density, info.up), in_file_frame<openvdb::Int32Grid>(g.type, info.up),
-                            in_file_frame<openvdb::Int32Grid>(g.material, info.up)};
+  // the files keep int32 `type` and `material` grids: expanded from the codes for the write
+  openvdb::GridPtrVec grids{in_file_frame<openvdb::FloatGrid>(g.density, info.up),
+                            in_file_frame<openvdb::Int32Grid>(named(volume::expand(g, volume::ClassField::Type), "type"), info.up),
+                            in_file_frame<openvdb::Int32Grid>(named(volume::expand(g, volume::ClassField::Material), "material"), info.up)};
   openvdb::MetaMap meta;
   meta.insertMeta("worldgen:volume", openvdb::StringMetadata(v.name()));
   meta.insertMeta("worldgen:materials", openvdb::StringMetadata(join(info.materials, '\n')));
@@ -83,8 +90,9 @@ void write_nvdb(const fs::path& path, const volume::BakedVolume& v, UpAxis up) {
   const volume::Grids& g = v.grids();
   std::vector<nanovdb::GridHandle<nanovdb::HostBuffer>> handles;
   handles.push_back(nanovdb::openToNanoVDB(*in_file_frame<openvdb::FloatGrid>(g.density, up)));
-  handles.push_back(nanovdb::openToNanoVDB(*in_file_frame<openvdb::Int32Grid>(g.type, up)));
-  handles.push_back(nanovdb::openToNanoVDB(*in_file_frame<openvdb::Int32Grid>(g.material, up)));
+  handles.push_back(nanovdb::openToNanoVDB(*in_file_frame<openvdb::Int32Grid>(named(volume::expand(g, volume::ClassField::Type), "type"), up)));
+  handles.push_back(
+      nanovdb::openToNanoVDB(*in_file_frame<openvdb::Int32Grid>(named(volume::expand(g, volume::ClassField::Material), "material"), up)));
   AtomicFile file(path);
   try {
     nanovdb::io::writeGrids(file.temp_path().string(), handles);

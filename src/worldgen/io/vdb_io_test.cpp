@@ -14,6 +14,7 @@
 
 #include <worldgen/core/error.h>
 #include <worldgen/model/cumulus.h>
+#include <worldgen/model/field.h>
 
 namespace wg::io {
 namespace {
@@ -66,6 +67,76 @@ TEST(VdbIo, WrittenGridsTransformsAndMetadataReadBack) {
   EXPECT_EQ(type->tree().getValue(centre), int32_t(model::ElementType::Cloud));
   EXPECT_EQ(material->tree().getValue(centre), 1);
   fs::remove_all(dir);
+}
+
+// A terrain stand-in with a class per voxel column band: (type, material) vary along x, a
+// uniform cloud box on top (tiles): what the int32 `type` and `material` grids of the file hold.
+class Bands final : public model::Field {
+ public:
+  model::BlockClass classify(const Box3d& box, model::VoxelSample& u) const override {
+    if (box.lo.y >= 32.0) {
+      u = {0.5f, int32_t(model::ElementType::Cloud), 3};
+      return model::BlockClass::Uniform;
+    }
+    return model::BlockClass::Mixed;
+  }
+  static model::VoxelSample at(const Vec3d& c) {
+    if (c.y >= 32.0) return {0.5f, int32_t(model::ElementType::Cloud), 3};
+    if (c.y > 4.0 + 0.25 * c.x) return {};
+    const int band = int(c.x) / 5;
+    return {c.y < 2.0 ? 1.0f : 0.75f, int32_t(band % 2 ? model::ElementType::Rock : model::ElementType::Soil), 10 + band};
+  }
+  void sample_block(const model::Block& b, model::VoxelSample* out) const override {
+    for (int i = 0; i < 8; ++i)
+      for (int j = 0; j < 8; ++j)
+        for (int k = 0; k < 8; ++k) out[model::block_index(i, j, k)] = at(b.first + Vec3d(i, j, k) * b.voxel);
+  }
+};
+
+TEST(VdbIo, TypeAndMaterialGridsHoldEachVoxelsClass) {
+  const Bands f;
+  const auto v = volume::bake(f, volume::Lattice::fit({{0, 0, 0}, {64, 64, 32}}, 1.0), {}, {"bands", {}});
+  ASSERT_GT(v->classes().size(), 10u);
+  const fs::path dir = fs::temp_directory_path() / fmt::format("wg_vdb_bands_{}", ::getpid());
+  fs::create_directories(dir);
+  write_vdb(dir / "bands.vdb", *v, {{}, {}});
+  openvdb::initialize();
+  openvdb::io::File in((dir / "bands.vdb").string());
+  in.open();
+  auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("density"));
+  auto type = openvdb::gridPtrCast<openvdb::Int32Grid>(in.readGrid("type"));
+  auto material = openvdb::gridPtrCast<openvdb::Int32Grid>(in.readGrid("material"));
+  in.close();
+  fs::remove_all(dir);
+  ASSERT_TRUE(density && type && material);
+  EXPECT_EQ(type->activeVoxelCount(), density->activeVoxelCount());
+  EXPECT_EQ(material->activeVoxelCount(), density->activeVoxelCount());
+  const auto d = density->getConstAccessor();
+  const auto t = type->getConstAccessor();
+  const auto m = material->getConstAccessor();
+  int stored = 0;
+  for (int i = 0; i < 64; ++i)
+    for (int j = 0; j < 64; ++j)
+      for (int k = 0; k < 32; ++k) {
+        const openvdb::Coord c(i, j, k);
+        const model::VoxelSample e = Bands::at({i + 0.5, j + 0.5, k + 0.5});
+        ASSERT_EQ(d.isValueOn(c), e.density > 0.0f) << c;
+        ASSERT_EQ(t.isValueOn(c), e.density > 0.0f) << c;
+        ASSERT_EQ(m.isValueOn(c), e.density > 0.0f) << c;
+        if (e.density <= 0.0f) {
+          ASSERT_EQ(t.getValue(c), 0) << c;
+          ASSERT_EQ(m.getValue(c), 0) << c;
+          continue;
+        }
+        ++stored;
+        ASSERT_EQ(d.getValue(c), e.density) << c;
+        ASSERT_EQ(t.getValue(c), e.type) << c;
+        ASSERT_EQ(m.getValue(c), e.material) << c;
+      }
+  EXPECT_GT(stored, 64 * 32 * 32);
+  // the cloud box on top is tiles in all three grids, as before the codes
+  EXPECT_FALSE(t.probeConstLeaf(openvdb::Coord(8, 40, 8)));
+  EXPECT_FALSE(m.probeConstLeaf(openvdb::Coord(8, 40, 8)));
 }
 
 TEST(VdbIo, DescribeNamesGridsAndFailsCleanlyOnGarbage) {

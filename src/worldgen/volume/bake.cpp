@@ -1,15 +1,20 @@
 // The generic baker: any model::Field → sparse OpenVDB grids over a lattice, in parallel,
-// honouring the insertion priority (SPEC.md §1). Blocks are 8³ voxels, one OpenVDB leaf each.
+// honouring the insertion priority (SPEC.md §1). Blocks are 8³ voxels, one OpenVDB leaf each;
+// a voxel's type and material are one 16-bit code into the volume's table of classes
+// (docs/decisions.md 60).
 #include <worldgen/volume/grids_impl.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <vector>
 
+#include <fmt/format.h>
 #include <openvdb/tools/Prune.h>
+#include <openvdb/tree/NodeManager.h>
 
 #include <worldgen/core/error.h>
 #include <worldgen/core/parallel.h>
@@ -77,13 +82,12 @@ bool block_is_whole(const Lattice& l, const Vec3i& bc) {
 
 // a leaf's value buffer lives on the heap, beside the node
 constexpr uint64_t kFloatLeafBytes = sizeof(openvdb::FloatTree::LeafNodeType) + kBlockVoxels * sizeof(float);
-constexpr uint64_t kIntLeafBytes = sizeof(openvdb::Int32Tree::LeafNodeType) + kBlockVoxels * sizeof(int32_t);
-constexpr uint64_t kLeafTripleBytes = kFloatLeafBytes + 2 * kIntLeafBytes;
-// InternalNode<Leaf, 4> (16³ children) and InternalNode<., 5> (32³), for three grids
+constexpr uint64_t kCodeLeafBytes = sizeof(CodeTree::LeafNodeType) + kBlockVoxels * sizeof(int16_t);
+constexpr uint64_t kLeafPairBytes = kFloatLeafBytes + kCodeLeafBytes;
+// InternalNode<Leaf, 4> (16³ children) and InternalNode<., 5> (32³), for the two grids
 constexpr uint64_t kLower = sizeof(openvdb::FloatTree::RootNodeType::ChildNodeType::ChildNodeType) +
-                            2 * sizeof(openvdb::Int32Tree::RootNodeType::ChildNodeType::ChildNodeType);
-constexpr uint64_t kUpper = sizeof(openvdb::FloatTree::RootNodeType::ChildNodeType) +
-                            2 * sizeof(openvdb::Int32Tree::RootNodeType::ChildNodeType);
+                            sizeof(CodeTree::RootNodeType::ChildNodeType::ChildNodeType);
+constexpr uint64_t kUpper = sizeof(openvdb::FloatTree::RootNodeType::ChildNodeType) + sizeof(CodeTree::RootNodeType::ChildNodeType);
 
 struct Classified {
   std::vector<uint8_t> cls;
@@ -121,7 +125,7 @@ MemoryEstimate estimate_from(const Classified& c, const BlockGrid& bg) {
     std::sort(v.begin(), v.end());
     return uint64_t(std::unique(v.begin(), v.end()) - v.begin());
   };
-  e.bytes = e.mixed_blocks * kLeafTripleBytes + distinct(lower) * kLower + distinct(upper) * kUpper;
+  e.bytes = e.mixed_blocks * kLeafPairBytes + distinct(lower) * kLower + distinct(upper) * kUpper;
   return e;
 }
 
@@ -131,14 +135,14 @@ class PriorityMask {
   PriorityMask(std::span<const BakedVolume* const> earlier, const Box3d& bounds) {
     for (const BakedVolume* v : earlier)
       if (v->has_occupying() && v->lattice().bounds().overlaps(bounds))
-        m_items.push_back({&v->lattice(), v->grids().type->getConstAccessor()});
+        m_items.push_back({&v->lattice(), v->classes(), v->grids().code->getConstAccessor()});
   }
   bool empty() const { return m_items.empty(); }
   bool occupied(const Vec3d& p) {
     for (auto& it : m_items) {
       const Vec3i c = it.lattice->index_of(p);
       if (!it.lattice->inside(c)) continue;
-      if (model::occupies(it.acc.getValue(openvdb::Coord(c.x, c.y, c.z)))) return true;
+      if (model::occupies(it.classes[size_t(it.acc.getValue(openvdb::Coord(c.x, c.y, c.z)))].type)) return true;
     }
     return false;
   }
@@ -146,7 +150,8 @@ class PriorityMask {
  private:
   struct Item {
     const Lattice* lattice;
-    openvdb::Int32Grid::ConstAccessor acc;
+    std::span<const VoxelClass> classes;
+    CodeGrid::ConstAccessor acc;
   };
   std::vector<Item> m_items;
 };
@@ -154,8 +159,41 @@ class PriorityMask {
 struct BlockResult {
   enum Kind : uint8_t { None, Tile, Leaves } kind = None;
   VoxelSample tile{};
+  int16_t tile_code = 0;
   std::unique_ptr<openvdb::FloatTree::LeafNodeType> density;
-  std::unique_ptr<openvdb::Int32Tree::LeafNodeType> type, material;
+  std::unique_ptr<CodeTree::LeafNodeType> code;
+};
+
+VoxelClass class_of(const VoxelSample& s) { return {s.type, s.material}; }
+
+// The classes of the stored voxels, each given a code from 1 as it is first met (by whichever
+// thread); final() sorts them, so the codes a volume ends with depend only on which classes it
+// holds. Code 0 is kept for voxels not stored (a stored voxel of class (0, 0) gets its own).
+class ClassTable {
+ public:
+  /// @brief The provisional code of `c`; -1 once more than kMaxVoxelClasses − 1 were met.
+  int16_t intern(const VoxelClass& c) {
+    std::lock_guard lock(m_mutex);
+    if (const auto it = m_codes.find(c); it != m_codes.end()) return it->second;
+    if (m_codes.size() + 1 >= kMaxVoxelClasses) return -1;
+    const auto code = int16_t(m_codes.size() + 1);
+    m_codes.emplace(c, code);
+    return code;
+  }
+  /// @brief The classes sorted (after code 0's) and, per provisional code, its final one.
+  std::vector<VoxelClass> final(std::vector<int16_t>& remap) const {
+    std::vector<VoxelClass> sorted(1);
+    remap.assign(m_codes.size() + 1, 0);
+    for (const auto& [c, code] : m_codes) {  // std::map: in order
+      remap[size_t(code)] = int16_t(sorted.size());
+      sorted.push_back(c);
+    }
+    return sorted;
+  }
+
+ private:
+  std::mutex m_mutex;
+  std::map<VoxelClass, int16_t> m_codes;
 };
 
 }  // namespace
@@ -177,9 +215,10 @@ std::unique_ptr<BakedVolume> bake(const model::Field& field, const Lattice& l,
   for (size_t b = 0; b < bg.count(); ++b)
     if (cls.cls[b] != uint8_t(BlockClass::Empty)) todo.push_back(b);
   std::vector<BlockResult> results(todo.size());
+  ClassTable table;
 
   std::atomic<size_t> done{0};
-  std::atomic<bool> stop{false};
+  std::atomic<bool> stop{false}, too_many{false};
   const std::string stage = "bake " + options.name;
   options.progress(stage, 0.0);
   constexpr size_t kGrain = 16;
@@ -190,7 +229,19 @@ std::unique_ptr<BakedVolume> bake(const model::Field& field, const Lattice& l,
       return;
     }
     std::vector<VoxelSample> buf(kBlockVoxels);
+    // the block's classes and their codes: most blocks hold one or two
+    std::vector<std::pair<VoxelClass, int16_t>> local;
+    const auto code_of = [&](const VoxelSample& s) {
+      const VoxelClass c = class_of(s);
+      for (const auto& [lc, code] : local)
+        if (lc == c) return code;
+      const int16_t code = table.intern(c);
+      if (code < 0) too_many = true;
+      local.emplace_back(c, code);
+      return code;
+    };
     for (size_t t = t0_; t < t1_; ++t) {
+      local.clear();
       const size_t b = todo[t];
       const Vec3i bc = bg.coord(b);
       const Box3d bounds = block_box(l, bc);
@@ -203,6 +254,7 @@ std::unique_ptr<BakedVolume> bake(const model::Field& field, const Lattice& l,
         if (whole && mask.empty()) {
           r.kind = BlockResult::Tile;
           r.tile = cls.uniform[b];
+          r.tile_code = code_of(r.tile);
           continue;
         }
         std::fill(buf.begin(), buf.end(), cls.uniform[b]);
@@ -233,37 +285,49 @@ std::unique_ptr<BakedVolume> bake(const model::Field& field, const Lattice& l,
       if (uniform && active == kBlockVoxels) {
         r.kind = BlockResult::Tile;
         r.tile = buf[0];
+        r.tile_code = code_of(r.tile);
         continue;
       }
 
-      // leaves for the three grids
+      // leaves for the two grids
       const openvdb::Coord origin(bc.x * kBlockDim, bc.y * kBlockDim, bc.z * kBlockDim);
       r.kind = BlockResult::Leaves;
       r.density = std::make_unique<openvdb::FloatTree::LeafNodeType>(origin, 0.0f, false);
-      r.type = std::make_unique<openvdb::Int32Tree::LeafNodeType>(origin, 0, false);
-      r.material = std::make_unique<openvdb::Int32Tree::LeafNodeType>(origin, 0, false);
+      r.code = std::make_unique<CodeTree::LeafNodeType>(origin, int16_t(0), false);
       for (openvdb::Index n = 0; n < openvdb::Index(kBlockVoxels); ++n) {
         const VoxelSample& s = buf[n];
         if (s.density <= 0.0f) continue;
         r.density->setValueOn(n, s.density);
-        r.type->setValueOn(n, s.type);
-        r.material->setValueOn(n, s.material);
+        r.code->setValueOn(n, code_of(s));
       }
     }
     const size_t d = done.fetch_add(t1_ - t0_) + (t1_ - t0_);
     options.progress(stage, double(d) / double(todo.size()));
   });
   if (stop) throw Cancelled();
+  if (too_many)
+    throw InputError(fmt::format("volume '{}': its voxels hold more than {} distinct (type, material) pairs, the most a volume can",
+                                 options.name, kMaxVoxelClasses));
+
+  // the final codes: the classes in sorted order
+  auto grids = std::make_shared<Grids>();
+  std::vector<int16_t> remap;
+  grids->classes = table.final(remap);
+  parallel_for(results.size(), 64, [&](size_t t0_, size_t t1_) {
+    for (size_t t = t0_; t < t1_; ++t) {
+      BlockResult& r = results[t];
+      r.tile_code = remap[size_t(r.tile_code)];
+      if (r.kind != BlockResult::Leaves) continue;
+      int16_t* v = r.code->buffer().data();
+      for (int n = 0; n < kBlockVoxels; ++n) v[n] = remap[size_t(v[n])];
+    }
+  });
 
   // assemble the trees in block order (deterministic), then merge uniform tiles upward
-  auto grids = std::make_shared<Grids>();
   grids->density = openvdb::FloatGrid::create(0.0f);
-  grids->type = openvdb::Int32Grid::create(0);
-  grids->material = openvdb::Int32Grid::create(0);
+  grids->code = CodeGrid::create(int16_t(0));
   auto& dt = grids->density->tree();
-  auto& tt = grids->type->tree();
-  auto& mt = grids->material->tree();
-  bool occupying = false;
+  auto& ct = grids->code->tree();
   BakeStats stats;
   for (size_t t = 0; t < todo.size(); ++t) {
     BlockResult& r = results[t];
@@ -271,32 +335,26 @@ std::unique_ptr<BakedVolume> bake(const model::Field& field, const Lattice& l,
     const openvdb::Coord origin(bc.x * kBlockDim, bc.y * kBlockDim, bc.z * kBlockDim);
     if (r.kind == BlockResult::Tile) {
       dt.addTile(1, origin, r.tile.density, true);
-      tt.addTile(1, origin, r.tile.type, true);
-      mt.addTile(1, origin, r.tile.material, true);
-      occupying = occupying || model::occupies(r.tile.type);
+      ct.addTile(1, origin, r.tile_code, true);
     } else if (r.kind == BlockResult::Leaves) {
-      for (auto it = r.type->cbeginValueOn(); it; ++it) occupying = occupying || model::occupies(*it);
       dt.addLeaf(r.density.release());
-      tt.addLeaf(r.type.release());
-      mt.addLeaf(r.material.release());
+      ct.addLeaf(r.code.release());
       ++stats.leaf_nodes;
     }
   }
   results.clear();
   openvdb::tools::prune(dt, 0.0f, false);
-  openvdb::tools::prune(tt, 0, false);
-  openvdb::tools::prune(mt, 0, false);
+  openvdb::tools::prune(ct, int16_t(0), false);
 
   const auto xf = make_transform(l);
-  for (openvdb::GridBase* g : std::initializer_list<openvdb::GridBase*>{grids->density.get(), grids->type.get(), grids->material.get()})
-    g->setTransform(xf);
+  grids->density->setTransform(xf);
+  grids->code->setTransform(xf);
   grids->density->setName("density");
   grids->density->setGridClass(openvdb::GRID_FOG_VOLUME);
-  grids->type->setName("type");
-  grids->material->setName("material");
+  grids->code->setName("code");
 
   stats.active_voxels = dt.activeVoxelCount();
-  stats.memory_bytes = dt.memUsage() + tt.memUsage() + mt.memUsage();
+  stats.memory_bytes = dt.memUsage() + ct.memUsage();
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   options.progress(stage, 1.0);
   auto out = std::make_unique<BakedVolume>(options.name, l, std::move(grids), stats);
@@ -306,53 +364,77 @@ std::unique_ptr<BakedVolume> bake(const model::Field& field, const Lattice& l,
 // ---------------------------------------------------------------------------------------
 BakedVolume::BakedVolume(std::string name, const Lattice& lattice, std::shared_ptr<Grids> grids, const BakeStats& stats)
     : m_name(std::move(name)), m_lattice(lattice), m_grids(std::move(grids)), m_stats(stats) {
-  for (auto it = m_grids->type->cbeginValueOn(); it; ++it)
-    if (model::occupies(*it)) {
-      m_has_occupying = true;
-      break;
-    }
+  // every class but code 0's is held by some stored voxel
+  for (size_t c = 1; c < m_grids->classes.size(); ++c) m_has_occupying = m_has_occupying || model::occupies(m_grids->classes[c].type);
 }
 
 BakedVolume::~BakedVolume() = default;
+
+std::span<const VoxelClass> BakedVolume::classes() const { return m_grids->classes; }
 
 model::VoxelSample BakedVolume::at_index(const Vec3i& c) const {
   const openvdb::Coord ijk(c.x, c.y, c.z);
   const auto dacc = m_grids->density->getConstAccessor();
   if (!dacc.isValueOn(ijk)) return {};
-  return {dacc.getValue(ijk), m_grids->type->getConstAccessor().getValue(ijk),
-          m_grids->material->getConstAccessor().getValue(ijk)};
+  const VoxelClass& k = m_grids->classes[size_t(m_grids->code->getConstAccessor().getValue(ijk))];
+  return {dacc.getValue(ijk), k.type, k.material};
 }
 
 void BakedVolume::dense(const Vec3i& lo, const Vec3i& dims, float* density, int32_t* type, int32_t* material) const {
   const size_t sx = size_t(dims.x), sxy = size_t(dims.x) * size_t(dims.y);
   parallel_for(size_t(dims.z), 1, [&](size_t k0, size_t k1) {
     const auto dacc = m_grids->density->getConstAccessor();
-    const auto tacc = m_grids->type->getConstAccessor();
-    const auto macc = m_grids->material->getConstAccessor();
+    const auto cacc = m_grids->code->getConstAccessor();
+    const std::vector<VoxelClass>& classes = m_grids->classes;
     for (size_t k = k0; k < k1; ++k)
       for (int j = 0; j < dims.y; ++j)
         for (int i = 0; i < dims.x; ++i) {
           const openvdb::Coord ijk(lo.x + i, lo.y + j, lo.z + int(k));
           const size_t n = k * sxy + size_t(j) * sx + size_t(i);
           const bool on = dacc.isValueOn(ijk);
+          const VoxelClass& c = on ? classes[size_t(cacc.getValue(ijk))] : classes[0];
           if (density) density[n] = on ? dacc.getValue(ijk) : 0.0f;
-          if (type) type[n] = on ? tacc.getValue(ijk) : 0;
-          if (material) material[n] = on ? macc.getValue(ijk) : 0;
+          if (type) type[n] = c.type;
+          if (material) material[n] = c.material;
         }
   });
 }
 
 void BakedVolume::for_each_active(const std::function<void(const Vec3i&, const model::VoxelSample&)>& fn) const {
-  const auto tacc = m_grids->type->getConstAccessor();
-  const auto macc = m_grids->material->getConstAccessor();
+  const auto cacc = m_grids->code->getConstAccessor();
   for (auto it = m_grids->density->cbeginValueOn(); it; ++it) {
     openvdb::CoordBBox bb;
     it.getBoundingBox(bb);
     for (auto c = bb.begin(); c; ++c) {
       const openvdb::Coord ijk = *c;
-      fn({ijk.x(), ijk.y(), ijk.z()}, {*it, tacc.getValue(ijk), macc.getValue(ijk)});
+      const VoxelClass& k = m_grids->classes[size_t(cacc.getValue(ijk))];
+      fn({ijk.x(), ijk.y(), ijk.z()}, {*it, k.type, k.material});
     }
   }
+}
+
+namespace {
+// replaces every value (leaf voxels, tiles, the root's tiles) v by lut[v]
+struct ApplyClassTable {
+  const int32_t* lut;
+  template <typename NodeT>
+  void operator()(NodeT& node) const {
+    for (auto it = node.beginValueAll(); it; ++it) it.setValue(lut[size_t(*it)]);
+  }
+};
+}  // namespace
+
+openvdb::Int32Grid::Ptr expand(const Grids& g, ClassField field) {
+  std::vector<int32_t> lut(g.classes.size());
+  for (size_t c = 0; c < lut.size(); ++c) lut[c] = field == ClassField::Type ? g.classes[c].type : g.classes[c].material;
+  // the code tree's topology with its codes as int32, then each code replaced by its field
+  auto tree = std::make_shared<openvdb::Int32Tree>(g.code->tree());
+  openvdb::tree::NodeManager<openvdb::Int32Tree> nodes(*tree);
+  nodes.foreachTopDown(ApplyClassTable{lut.data()});
+  openvdb::tools::prune(*tree, 0);
+  auto out = openvdb::Int32Grid::create(tree);
+  out->setTransform(g.code->transform().copy());
+  return out;
 }
 
 }  // namespace wg::volume

@@ -2,9 +2,14 @@
 // chosen distances, the insertion priority across two volumes, sparse storage, determinism
 // with 1 and 2 threads, cancellation.
 #include <worldgen/volume/volume.h>
+#include <worldgen/volume/grids_impl.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -243,6 +248,94 @@ TEST(Bake, CancelStopsTheBake) {
   Progress progress;
   progress.cancelled = [] { return true; };
   EXPECT_THROW(bake(layer, Lattice::fit(cp.box, 1.0), {}, {"x", progress}), Cancelled);
+}
+
+// A field of many classes: voxel (i, j, k) of a lattice at the origin with 1 m voxels holds
+// density (1 + (i + j + k) % 5) / 8 where (i + 2j + 3k) % 7 ≠ 0, else nothing; its type is
+// cloud, rock or water by i % 3 and its material m(i, j, k) (`materials` distinct values).
+class ManyClasses final : public model::Field {
+ public:
+  explicit ManyClasses(int materials) : m_materials(materials) {}
+  static int32_t type_at(int i) { return std::array{int32_t(ElementType::Cloud), int32_t(ElementType::Rock), int32_t(ElementType::Water)}[size_t(i % 3)]; }
+  int32_t material_at(int i, int j, int k) const { return int32_t((i + 64 * j + 4096 * k) % m_materials); }
+  model::VoxelSample expected(int i, int j, int k) const {
+    if ((i + 2 * j + 3 * k) % 7 == 0) return {};
+    return {float(1 + (i + j + k) % 5) / 8.0f, type_at(i), material_at(i, j, k)};
+  }
+  model::BlockClass classify(const Box3d&, model::VoxelSample&) const override { return model::BlockClass::Mixed; }
+  void sample_block(const model::Block& b, model::VoxelSample* out) const override {
+    for (int i = 0; i < model::kBlockDim; ++i)
+      for (int j = 0; j < model::kBlockDim; ++j)
+        for (int k = 0; k < model::kBlockDim; ++k) {
+          const Vec3d c = b.first + Vec3d(i, j, k) * b.voxel;
+          out[model::block_index(i, j, k)] = expected(int(std::floor(c.x)), int(std::floor(c.y)), int(std::floor(c.z)));
+        }
+  }
+
+ private:
+  int m_materials;
+};
+
+// Type and material are one 16-bit code per voxel into the volume's table: every voxel reads
+// back as the field gave it, the table is the same with 1 and 2 threads, and a stored voxel
+// costs its 4 + 2 bytes plus the leaves' masks, not the 12 of float + two int32.
+TEST(Bake, PackedClassesReadBackAsSampledInSixBytesAVoxel) {
+  const ManyClasses f(300);
+  const Box3d box{{0, 0, 0}, {72, 40, 56}};
+  const auto bake_with = [&](int threads) {
+    ThreadLimit limit(threads);
+    return bake_one(f, box, 1.0);
+  };
+  const auto one = bake_with(1), two = bake_with(2);
+  const Lattice& l = one->lattice();
+  std::set<std::pair<int32_t, int32_t>> seen;
+  for (int i = 0; i < l.dims.x; ++i)
+    for (int j = 0; j < l.dims.y; ++j)
+      for (int k = 0; k < l.dims.z; ++k) {
+        const model::VoxelSample e = f.expected(i, j, k);
+        ASSERT_EQ(one->at_index({i, j, k}), e) << i << "," << j << "," << k;
+        ASSERT_EQ(two->at_index({i, j, k}), e) << i << "," << j << "," << k;
+        if (e.density > 0.0f) seen.insert({e.type, e.material});
+      }
+  // code 0, then every (type, material) the voxels hold, sorted
+  ASSERT_EQ(one->classes().size(), seen.size() + 1);
+  EXPECT_EQ(one->classes()[0], (VoxelClass{0, 0}));
+  size_t n = 1;
+  for (const auto& [type, material] : seen) EXPECT_EQ(one->classes()[n++], (VoxelClass{type, material}));
+  EXPECT_TRUE(std::ranges::equal(one->classes(), two->classes()));
+  std::vector<int32_t> t1(size_t(l.voxel_count())), m1(t1.size());
+  one->dense({0, 0, 0}, l.dims, nullptr, t1.data(), m1.data());
+  for (int k = 0; k < l.dims.z; ++k)
+    for (int j = 0; j < l.dims.y; ++j)
+      for (int i = 0; i < l.dims.x; ++i) {
+        const size_t at = (size_t(k) * size_t(l.dims.y) + size_t(j)) * size_t(l.dims.x) + size_t(i);
+        const model::VoxelSample e = f.expected(i, j, k);
+        ASSERT_EQ(t1[at], e.type);
+        ASSERT_EQ(m1[at], e.material);
+      }
+  // every block is a leaf here: its voxels cost 4 + 2 bytes, and each leaf of the two grids
+  // its header and active mask (OpenVDB's memUsage; the internal nodes above come on top)
+  const Grids& g = one->grids();
+  uint64_t leaf_bytes = 0, leaves = 0;
+  for (auto it = g.density->tree().cbeginLeaf(); it; ++it, ++leaves) leaf_bytes += it->memUsage();
+  for (auto it = g.code->tree().cbeginLeaf(); it; ++it) leaf_bytes += it->memUsage();
+  const double per_voxel = double(leaf_bytes) / double(leaves * 512);
+  std::printf("[ packed ] %llu leaves: %.3f bytes a leaf voxel; %.2f with the internal nodes\n", static_cast<unsigned long long>(leaves),
+              per_voxel, double(one->stats().memory_bytes) / double(leaves * 512));
+  EXPECT_EQ(leaves, uint64_t(9 * 5 * 7));
+  EXPECT_EQ(one->stats().leaf_nodes, leaves);
+  EXPECT_LT(per_voxel, 6.0 + 2.0 * 160.0 / 512.0) << "4 + 2 bytes, and at most 160 bytes of each leaf's header and mask";
+}
+
+TEST(Bake, MoreClassesThanCodesAreRefusedNamingTheVolume) {
+  const ManyClasses f(1 << 20);  // 56 × 40 × 56 voxels, every material distinct
+  try {
+    bake(f, Lattice::fit({{0, 0, 0}, {56, 40, 56}}, 1.0), {}, BakeOptions{"confetti", {}});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("volume 'confetti'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("32768"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

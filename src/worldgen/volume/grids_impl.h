@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <openvdb/openvdb.h>
 
@@ -12,11 +13,28 @@
 
 namespace wg::volume {
 
+/// @brief A voxel's class as one 16-bit code: an index into its volume's table of
+/// (type, material) pairs (docs/decisions.md 60). Code 0 (type 0, material 0) is where
+/// nothing is stored; every other code is held by some stored voxel.
+using CodeTree = openvdb::tree::Tree4<int16_t, 5, 4, 3>::Type;
+using CodeGrid = openvdb::Grid<CodeTree>;
+inline constexpr size_t kMaxVoxelClasses = 32768;  // codes 0 … 32767
+
+/// @brief A baked volume in memory: 4 + 2 bytes a stored voxel. `code` has the active voxels of
+/// `density` (it may be pruned into coarser tiles on its own); `classes[code]` is their
+/// (type, material), sorted after code 0's. The files' `type` and `material` int32 grids are
+/// expanded from them when written (expand()).
 struct Grids {
   openvdb::FloatGrid::Ptr density;
-  openvdb::Int32Grid::Ptr type;
-  openvdb::Int32Grid::Ptr material;
+  CodeGrid::Ptr code;
+  std::vector<VoxelClass> classes;
 };
+
+/// @brief What expand() makes of a code grid.
+enum class ClassField { Type, Material };
+/// @brief An int32 grid over `g.code`'s topology holding each voxel's type or material
+/// (pruned, with the code grid's transform; the name is the caller's).
+openvdb::Int32Grid::Ptr expand(const Grids& g, ClassField field);
 
 /// @brief openvdb::initialize(), once per process.
 void ensure_openvdb();

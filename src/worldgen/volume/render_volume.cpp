@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
 #include <nanovdb/util/HDDA.h>
 #include <nanovdb/util/OpenToNanoVDB.h>
 #include <nanovdb/util/Ray.h>
@@ -20,7 +21,8 @@ using RayT = nanovdb::Ray<float>;
 using Vec3n = nanovdb::Vec3f;
 using model::ElementType;
 
-// (type, material) packed in one int32 so a lookup reads both
+// (type, material) packed in one int32 so a lookup reads both: the volume's 16-bit codes
+// index a table of these (decisions 60)
 constexpr int32_t pack(int32_t type, int32_t material) { return (type << 16) | (material & 0xffff); }
 constexpr int32_t type_of(int32_t code) { return code >> 16; }
 constexpr int32_t material_of(int32_t code) { return code & 0xffff; }
@@ -48,14 +50,26 @@ struct Trilinear {
 };
 
 using DensityAcc = nanovdb::DefaultReadAccessor<float>;
-using CodeAcc = nanovdb::DefaultReadAccessor<int32_t>;
+
+// a voxel's packed (type, material): its code looked up in the volume's table
+class CodeAcc {
+ public:
+  CodeAcc(const nanovdb::NanoGrid<int16_t>& grid, const int32_t* packed) : m_acc(grid.getAccessor()), m_packed(packed) {}
+  int32_t getValue(const nanovdb::Coord& ijk) const { return m_packed[size_t(m_acc.getValue(ijk))]; }
+
+ private:
+  nanovdb::DefaultReadAccessor<int16_t> m_acc;
+  const int32_t* m_packed;
+};
 }  // namespace
 
 struct RenderVolume::Impl {
   nanovdb::GridHandle<nanovdb::HostBuffer> density_handle, code_handle;
   const nanovdb::NanoGrid<float>* density = nullptr;
-  const nanovdb::NanoGrid<int32_t>* code = nullptr;
-  openvdb::Int32Grid::Ptr code_grid;  // kept for iteration over active voxels and tiles
+  const nanovdb::NanoGrid<int16_t>* code = nullptr;
+  std::shared_ptr<const Grids> grids;  // the baked grids, for iteration over active voxels and tiles
+  std::vector<int32_t> class_table;    // the packed (type, material) of each code
+  int32_t packed_of(int16_t c) const { return class_table[size_t(c)]; }
   Vec3i dims;
   int32_t only_material = -1;  // ≥ 0: every active voxel is cloud of this material (air is 0 density)
 
@@ -63,7 +77,7 @@ struct RenderVolume::Impl {
     DensityAcc d;
     CodeAcc c;
   };
-  Accessors accessors() const { return {density->getAccessor(), code->getAccessor()}; }
+  Accessors accessors() const { return {density->getAccessor(), CodeAcc(*code, class_table.data())}; }
 
   // --- sampling: what the grids hold around a point -------------------------------------
 
@@ -149,31 +163,31 @@ struct RenderVolume::Impl {
 
 RenderVolume::RenderVolume(const BakedVolume& v) : m(std::make_unique<Impl>()), m_name(v.name()), m_lattice(v.lattice()) {
   ensure_openvdb();
-  const Grids& g = v.grids();
+  m->grids = v.shared_grids();
+  const Grids& g = *m->grids;
   m->dims = m_lattice.dims;
-  // pack type and material into one grid with the same topology
-  m->code_grid = g.type->deepCopy();
-  auto macc = g.material->getConstAccessor();
-  bool single = true;
-  int32_t first_material = -1;
-  for (auto it = m->code_grid->beginValueOn(); it; ++it) {
-    const int32_t type = *it;
-    const int32_t material = macc.getValue(it.getCoord());
-    it.setValue(pack(type, material));
-    if (first_material < 0) first_material = material;
-    single = single && type == kCloud && material == first_material;
+  // every class but code 0's is held by some stored voxel
+  for (size_t c = 0; c < g.classes.size(); ++c) {
+    const auto [type, material] = g.classes[c];
+    if (type < 0 || type >= model::kElementTypeCount || material < 0 || material > 0xffff)
+      throw InputError(fmt::format("volume '{}': class ({}, {}) outside the renderer's range (types 0 … {}, materials 0 … 65535)", m_name,
+                              type, material, model::kElementTypeCount - 1));
+    m->class_table.push_back(pack(type, material));
+    if (c == 0) continue;
     m_has_media = m_has_media || is_medium(type);
     m_has_clouds = m_has_clouds || type == kCloud;
     m_has_surfaces = m_has_surfaces || is_surface(type);
-    if (is_medium(type)) m_medium_voxels += it.getVoxelCount();
   }
-  // the one-lookup path needs air at exactly 0 wherever a density is stored but not active
-  if (single && first_material >= 0 && g.density->background() == 0.0f) m->only_material = first_material;
+  for (auto it = g.code->cbeginValueOn(); it; ++it)
+    if (is_medium(type_of(m->packed_of(*it)))) m_medium_voxels += it.getVoxelCount();
+  // the one-lookup path: every stored voxel is cloud of one material, and air is exactly 0
+  // wherever a density is stored but not active
+  if (g.classes.size() == 2 && g.classes[1].type == kCloud && g.density->background() == 0.0f) m->only_material = g.classes[1].material;
   m_only_cloud_material = m->only_material;
   m->density_handle = nanovdb::openToNanoVDB(*g.density);
-  m->code_handle = nanovdb::openToNanoVDB(*m->code_grid);
+  m->code_handle = nanovdb::openToNanoVDB(*g.code);
   m->density = m->density_handle.grid<float>();
-  m->code = m->code_handle.grid<int32_t>();
+  m->code = m->code_handle.grid<int16_t>();
   WG_CHECK(m->density && m->code);
 }
 
@@ -181,19 +195,17 @@ RenderVolume::~RenderVolume() = default;
 
 uint64_t RenderVolume::estimate_bytes(const BakedVolume& v) {
   const Grids& g = v.grids();
-  // NanoVDB: per leaf, lower and upper node of each grid, plus the OpenVDB code grid kept
+  // NanoVDB: per leaf, lower and upper node of each grid (the baked grids are shared, not copied)
   const auto counts = g.density->tree().nodeCount();  // leaf, lower, upper (root last)
   const uint64_t leaves = counts[0], lower = counts.size() > 1 ? counts[1] : 0, upper = counts.size() > 2 ? counts[2] : 0;
   const uint64_t nano_float = leaves * sizeof(nanovdb::NanoLeaf<float>) + lower * sizeof(nanovdb::NanoLower<float>) +
                               upper * sizeof(nanovdb::NanoUpper<float>) + 4096;
-  const uint64_t nano_int = leaves * sizeof(nanovdb::NanoLeaf<int32_t>) + lower * sizeof(nanovdb::NanoLower<int32_t>) +
-                            upper * sizeof(nanovdb::NanoUpper<int32_t>) + 4096;
-  return nano_float + nano_int + g.type->memUsage();
+  const uint64_t nano_code = leaves * sizeof(nanovdb::NanoLeaf<int16_t>) + lower * sizeof(nanovdb::NanoLower<int16_t>) +
+                             upper * sizeof(nanovdb::NanoUpper<int16_t>) + 4096;
+  return nano_float + nano_code;
 }
 
-uint64_t RenderVolume::memory_bytes() const {
-  return m->density_handle.size() + m->code_handle.size() + m->code_grid->memUsage();
-}
+uint64_t RenderVolume::memory_bytes() const { return m->density_handle.size() + m->code_handle.size(); }
 
 namespace {
 
@@ -476,7 +488,7 @@ struct RenderVolume::Reader::Impl {
 
 RenderVolume::Reader::Reader(const RenderVolume& v)
     : m(std::make_unique<Impl>(Impl{*v.m, v.m_lattice.origin, float(1.0 / v.m_lattice.voxel), Vec3f(v.m_lattice.dims),
-                                    v.m->density->getAccessor(), v.m->code->getAccessor()})) {}
+                                    v.m->density->getAccessor(), CodeAcc(*v.m->code, v.m->class_table.data())})) {}
 RenderVolume::Reader::~Reader() = default;
 RenderVolume::Reader::Reader(Reader&&) noexcept = default;
 
@@ -509,8 +521,8 @@ MajorantGrid RenderVolume::cloud_majorants(const float* sigma_max, size_t materi
   auto dacc = m->density->getAccessor();
   const int C = g.cell_voxels, pad = filter == Filter::Trilinear ? 1 : 0;
   const auto cell_of = [&](int v, int n) { return std::clamp(v >= 0 ? v / C : -1, 0, n - 1); };
-  for (auto it = m->code_grid->cbeginValueOn(); it; ++it) {
-    const int32_t code = *it;
+  for (auto it = m->grids->code->cbeginValueOn(); it; ++it) {
+    const int32_t code = m->packed_of(*it);
     if (type_of(code) != kCloud) continue;
     const size_t mat = size_t(material_of(code));
     if (mat >= materials) continue;
@@ -567,7 +579,7 @@ MajorantGrid RenderVolume::cloud_majorants(const float* sigma_max, size_t materi
 void RenderVolume::fill_dense(float* out) const {
   auto dacc = m->density->getAccessor();
   const Vec3i n = m_lattice.dims;
-  for (auto it = m->code_grid->cbeginValueOn(); it; ++it) {
+  for (auto it = m->grids->code->cbeginValueOn(); it; ++it) {
     openvdb::CoordBBox bb;
     it.getBoundingBox(bb);
     bb.intersect(openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(n.x - 1, n.y - 1, n.z - 1)));
@@ -589,8 +601,8 @@ model::VoxelSample RenderVolume::at(const Vec3d& p) const {
 }
 
 void RenderVolume::for_each_medium_voxel(const std::function<void(const Vec3i&)>& fn) const {
-  for (auto it = m->code_grid->cbeginValueOn(); it; ++it) {
-    if (!is_medium(type_of(*it))) continue;
+  for (auto it = m->grids->code->cbeginValueOn(); it; ++it) {
+    if (!is_medium(type_of(m->packed_of(*it)))) continue;
     openvdb::CoordBBox bb;
     it.getBoundingBox(bb);
     for (auto c = bb.begin(); c; ++c) fn({(*c).x(), (*c).y(), (*c).z()});

@@ -1,8 +1,11 @@
-// Baked volumes: OpenVDB grids `density` (float), `type` (int32) and `material` (int32) over
-// a box's voxel lattice, sparse (only occupied voxels stored, uniform blocks as tiles). This
-// header keeps OpenVDB out of every translation unit that includes it.
+// Baked volumes: sparse OpenVDB grids over a box's voxel lattice (only occupied voxels stored,
+// uniform blocks as tiles), written as `density` (float), `type` (int32) and `material`
+// (int32); in memory the type and material are one 16-bit code into the volume's table of
+// classes (6 bytes a voxel, not 12). This header keeps OpenVDB out of every translation unit
+// that includes it.
 #pragma once
 
+#include <compare>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -39,10 +42,17 @@ struct MemoryEstimate {
   uint64_t bytes = 0;
 };
 
+/// @brief A voxel's (type, material) pair: what a code of a baked volume stands for.
+struct VoxelClass {
+  int32_t type = 0;      ///< ElementType
+  int32_t material = 0;  ///< index into the scene's materials
+  constexpr auto operator<=>(const VoxelClass&) const = default;
+};
+
 struct BakeStats {
   uint64_t active_voxels = 0;  ///< voxels stored as leaf values (tiles counted by their voxels)
   uint64_t leaf_nodes = 0;
-  uint64_t memory_bytes = 0;   ///< OpenVDB's memUsage() of the three grids
+  uint64_t memory_bytes = 0;   ///< OpenVDB's memUsage() of the density and code grids
   double seconds = 0.0;
 };
 
@@ -58,6 +68,10 @@ class BakedVolume {
   const Lattice& lattice() const { return m_lattice; }
   const BakeStats& stats() const { return m_stats; }
   const Grids& grids() const { return *m_grids; }
+  std::shared_ptr<const Grids> shared_grids() const { return m_grids; }
+  /// @brief The volume's (type, material) classes, what its codes index: code 0 (0, 0) for
+  /// voxels not stored, then those of the stored voxels, sorted.
+  std::span<const VoxelClass> classes() const;
 
   /// @brief Value of the voxel (i, j, k); air where nothing is stored.
   model::VoxelSample at_index(const Vec3i& ijk) const;
