@@ -10,6 +10,7 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include <fmt/format.h>
@@ -52,15 +53,20 @@ Vec3i Lattice::index_of(const Vec3d& p) const {
 
 namespace {
 
+// The blocks of a lattice to bake: all of them, or a brick's (a box of them, clipped to the
+// lattice); b counts them x major, the coordinates are the lattice's own.
 struct BlockGrid {
-  Vec3i n;  // blocks per axis
-  explicit BlockGrid(const Lattice& l)
-      : n{(l.dims.x + kBlockDim - 1) / kBlockDim, (l.dims.y + kBlockDim - 1) / kBlockDim,
-          (l.dims.z + kBlockDim - 1) / kBlockDim} {}
+  Vec3i lo{0, 0, 0};  // first block
+  Vec3i n;            // blocks per axis
+  BlockGrid(const Lattice& l, const std::optional<BlockRange>& range) : n(block_counts(l)) {
+    if (!range) return;
+    lo = max(range->lo, Vec3i(0));
+    n = max(min(range->hi, n) - lo, Vec3i(0));
+  }
   size_t count() const { return size_t(n.x) * size_t(n.y) * size_t(n.z); }
   Vec3i coord(size_t b) const {
     const auto yz = size_t(n.y) * size_t(n.z);
-    return {int32_t(b / yz), int32_t((b / size_t(n.z)) % size_t(n.y)), int32_t(b % size_t(n.z))};
+    return lo + Vec3i{int32_t(b / yz), int32_t((b / size_t(n.z)) % size_t(n.y)), int32_t(b % size_t(n.z))};
   }
 };
 
@@ -198,8 +204,12 @@ class ClassTable {
 
 }  // namespace
 
-MemoryEstimate estimate_memory(const model::Field& field, const Lattice& lattice) {
-  const BlockGrid bg(lattice);
+Vec3i block_counts(const Lattice& l) {
+  return {(l.dims.x + kBlockDim - 1) / kBlockDim, (l.dims.y + kBlockDim - 1) / kBlockDim, (l.dims.z + kBlockDim - 1) / kBlockDim};
+}
+
+MemoryEstimate estimate_memory(const model::Field& field, const Lattice& lattice, const std::optional<BlockRange>& blocks) {
+  const BlockGrid bg(lattice, blocks);
   return estimate_from(classify_all(field, lattice, bg), bg);
 }
 
@@ -207,7 +217,7 @@ std::unique_ptr<BakedVolume> bake(const model::Field& field, const Lattice& l,
                                   std::span<const BakedVolume* const> earlier, const BakeOptions& options) {
   ensure_openvdb();
   const auto t0 = std::chrono::steady_clock::now();
-  const BlockGrid bg(l);
+  const BlockGrid bg(l, options.blocks);
   const Classified cls = classify_all(field, l, bg);
 
   // the blocks that need work, in block order

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -325,6 +326,53 @@ TEST(Bake, PackedClassesReadBackAsSampledInSixBytesAVoxel) {
   EXPECT_EQ(leaves, uint64_t(9 * 5 * 7));
   EXPECT_EQ(one->stats().leaf_nodes, leaves);
   EXPECT_LT(per_voxel, 6.0 + 2.0 * 160.0 / 512.0) << "4 + 2 bytes, and at most 160 bytes of each leaf's header and mask";
+}
+
+// A brick (a box of whole blocks) bakes the voxels of the whole bake inside it, bit for
+// bit and at the same indices, and nothing outside it — with the priority of an earlier
+// volume applied, and where the lattice's last blocks are clipped.
+TEST(Bake, BricksHoldTheWholeBakesVoxelsBitForBit) {
+  const model::HeightMap map = model::testing::smooth_map(24, 20, 30.0);
+  const model::Terrain terrain(map, terrain_params(map, 8.0, 120.0));
+  model::CumulusParams cp;
+  cp.box = terrain.params().box;
+  cp.blob_count = 12;
+  cp.radius_min = 10;
+  cp.radius_max = 30;
+  cp.base_height = 20;
+  cp.noise_amplitude = 6;
+  const model::Cumulus cumulus(cp);
+  const Lattice lt = Lattice::fit(terrain.params().box, 2.5), lc = Lattice::fit(cp.box, 1.7);
+  const auto ground = bake(terrain, lt, {}, {"ground", {}});
+  const BakedVolume* earlier[] = {ground.get()};
+  const auto cloud = bake(cumulus, lc, earlier, {"cloud", {}});
+  ASSERT_GT(cloud->stats().active_voxels, 10000u);
+  for (const auto& [field, lattice, whole, prior] :
+       {std::tuple{static_cast<const model::Field*>(&terrain), lt, ground.get(), std::span<const BakedVolume* const>{}},
+        std::tuple{static_cast<const model::Field*>(&cumulus), lc, cloud.get(), std::span<const BakedVolume* const>{earlier}}}) {
+    const Vec3i nb = block_counts(lattice);
+    const Vec3i step = (nb + Vec3i(2)) / 3;  // 3 × 3 × 3 bricks, the last ones clipped
+    uint64_t active = 0;
+    for (int bx = 0; bx < nb.x; bx += step.x)
+      for (int by = 0; by < nb.y; by += step.y)
+        for (int bz = 0; bz < nb.z; bz += step.z) {
+          const BlockRange r{{bx, by, bz}, Vec3i(bx, by, bz) + step};
+          BakeOptions o{"brick", {}};
+          o.blocks = r;
+          const auto brick = bake(*field, lattice, prior, o);
+          active += brick->stats().active_voxels;
+          // every voxel of the brick and a block's margin around it
+          const Vec3i lo = max(r.lo * 8 - Vec3i(8), Vec3i(0)), hi = min(r.hi * 8 + Vec3i(8), lattice.dims);
+          for (int i = lo.x; i < hi.x; ++i)
+            for (int j = lo.y; j < hi.y; ++j)
+              for (int k = lo.z; k < hi.z; ++k) {
+                const bool inside = i >= r.lo.x * 8 && j >= r.lo.y * 8 && k >= r.lo.z * 8 && i < r.hi.x * 8 && j < r.hi.y * 8 && k < r.hi.z * 8;
+                const model::VoxelSample got = brick->at_index({i, j, k});
+                ASSERT_EQ(got, inside ? whole->at_index({i, j, k}) : model::VoxelSample{}) << whole->name() << " " << i << "," << j << "," << k;
+              }
+        }
+    EXPECT_EQ(active, whole->stats().active_voxels) << whole->name();
+  }
 }
 
 TEST(Bake, MoreClassesThanCodesAreRefusedNamingTheVolume) {

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -93,13 +94,25 @@ class BakedVolume {
   bool m_has_occupying = false;
 };
 
-/// @brief Classifies every block of the lattice (no allocation of grids) and returns the
-/// memory the bake will need. Cost: one Field::classify per 8³ block.
-MemoryEstimate estimate_memory(const model::Field& field, const Lattice& lattice);
+/// @brief A box of whole blocks (8³ voxels, one OpenVDB leaf each) of a lattice: the blocks
+/// b with lo ≤ b < hi on every axis. A brick of a bricked build.
+struct BlockRange {
+  Vec3i lo, hi;
+};
+
+/// @brief Blocks per axis of a lattice: ceil(dims / 8).
+Vec3i block_counts(const Lattice& lattice);
+
+/// @brief Classifies every block of the lattice, or of `blocks` only (no allocation of grids),
+/// and returns the memory the bake will need. Cost: one Field::classify per 8³ block.
+MemoryEstimate estimate_memory(const model::Field& field, const Lattice& lattice, const std::optional<BlockRange>& blocks = {});
 
 struct BakeOptions {
   std::string name;            ///< the volume's name (progress stage, grid metadata)
   Progress progress;           ///< report/cancel hooks
+  /// @brief Bake these blocks only (a brick): its voxels are the whole bake's, at the same
+  /// indices of the same lattice, bit for bit; the rest of the lattice stays empty.
+  std::optional<BlockRange> blocks = std::nullopt;
 };
 
 /// @brief Bakes `field` over `lattice` in parallel (TBB). Insertion priority: a voxel whose
