@@ -12,6 +12,7 @@
 #include <worldgen/core/message.h>
 #include <worldgen/core/parallel.h>
 #include <worldgen/io/vdb_io.h>
+#include <worldgen/scene/bricks.h>
 #include <worldgen/scene/build.h>
 #include <worldgen/scene/render_job.h>
 #include <worldgen/scene/scene.h>
@@ -38,20 +39,22 @@ void attach(Options& opt, wg::cli::ProgressBar& bar, std::FILE* log_to) {
 }
 
 int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::string& report, int threads, bool dry_run,
-              const std::string& up_axis, bool nanovdb) {
+              const std::string& up_axis, bool nanovdb, const std::string& bricks) {
   wg::ThreadLimit limit(threads);
   const wg::scene::Scene scene = wg::scene::load_scene(scene_file);
   if (dry_run) {
     // validate, load inputs, estimate memory: everything but baking and writing
-    const auto instances = wg::scene::instantiate(scene);
+    const auto instances = wg::scene::instantiate(scene, false);
     uint64_t total = 0;
     for (const auto& i : instances) {
       fmt::print("{:<16} {:<12} {} × {} × {} voxels, estimated {:.1f} MiB\n", i.desc->name, i.desc->kind, i.lattice.dims.x,
                  i.lattice.dims.y, i.lattice.dims.z, double(i.estimate.bytes) / (1024.0 * 1024.0));
       total += i.estimate.bytes;
     }
-    fmt::print("{} is valid: {} volumes, estimated {:.1f} MiB of {} MiB budget; nothing written\n", scene_file.string(),
-               instances.size(), double(total) / (1024.0 * 1024.0), scene.world.memory_budget_mib);
+    const bool over = total > scene.world.memory_budget_mib * 1024 * 1024;
+    fmt::print("{} is valid: {} volumes, estimated {:.1f} MiB of {} MiB budget{}; nothing written\n", scene_file.string(),
+               instances.size(), double(total) / (1024.0 * 1024.0), scene.world.memory_budget_mib,
+               over ? " (above it: `build` bakes brick by brick)" : "");
     return 0;
   }
   wg::cli::ProgressBar bar;
@@ -59,6 +62,8 @@ int run_build(const fs::path& scene_file, const fs::path& out_dir, const std::st
   opt.out_dir = out_dir;
   if (!up_axis.empty()) opt.up_axis = up_axis;
   if (nanovdb) opt.nanovdb = true;
+  if (bricks == "always") opt.bricks = true;
+  if (bricks == "never") opt.bricks = false;
   attach(opt, bar, stdout);
   const auto rep = wg::scene::build(scene, opt);
   bar.finish_line();
@@ -132,6 +137,11 @@ int main(int argc, char** argv) {
   build->add_option("--up-axis", up_axis, "Up axis of the written .vdb, .nvdb, .ply and .obj (overrides export.up_axis): y | z (Blender)")
       ->check(CLI::IsMember({"y", "z"}));
   build->add_flag("--nanovdb", nanovdb, "Also write DIR/<name>.nvdb (NanoVDB) beside each .vdb (as export.nanovdb = true)");
+  std::string bricks = "auto";
+  build->add_option("--bricks", bricks,
+                    "auto: bake and write DIR/<name>/ brick by brick (bricks.toml lists them) when the volumes' estimate exceeds "
+                    "world.memory_budget_mib, else whole; always; never (refuse above the budget)")
+      ->check(CLI::IsMember({"auto", "always", "never"}));
 
   auto* render = app.add_subcommand("render", "Render a scene (baking its volumes) to a PNG (sRGB) or EXR (linear) image");
   fs::path render_scene;
@@ -175,8 +185,8 @@ int main(int argc, char** argv) {
   simulate->add_flag("--restart", sopt.restart, "Start from the scene even where DIR holds a saved state");
   simulate->add_option("--report", sim_report, "Write a JSON report: grid, steps, seconds per simulated minute, cell updates/s");
 
-  auto* info = app.add_subcommand("info", "Describe a .vdb file: grids, voxel counts, transforms, metadata");
-  info->add_option("file", vdb_file, "OpenVDB file")->required()->check(CLI::ExistingFile);
+  auto* info = app.add_subcommand("info", "Describe a .vdb file (grids, voxel counts, transforms, metadata) or a bricked volume's bricks.toml");
+  info->add_option("file", vdb_file, "OpenVDB file, or DIR/<name>/bricks.toml")->required()->check(CLI::ExistingFile);
 
   try {
     app.parse(argc, argv);
@@ -186,7 +196,7 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, on_sigint);
   try {
-    if (*build) return run_build(scene_file, out_dir, report, threads, dry_run, up_axis, nanovdb);
+    if (*build) return run_build(scene_file, out_dir, report, threads, dry_run, up_axis, nanovdb, bricks);
     if (*render) {
       if (*integrator_opt) ropt.integrator = integrator;
       if (*spp_opt) ropt.spp = spp;
@@ -205,7 +215,7 @@ int main(int argc, char** argv) {
       return run_simulate(sim_scene, sopt, sim_report, sim_threads);
     }
     if (*info) {
-      fmt::print("{}", wg::io::describe_vdb(vdb_file));
+      fmt::print("{}", vdb_file.extension() == ".toml" ? wg::scene::describe_bricks(vdb_file) : wg::io::describe_vdb(vdb_file));
       return 0;
     }
   } catch (const wg::Cancelled&) {

@@ -62,7 +62,7 @@ wg_library(sim
   PRIVATE TBB::tbb hypre::hypre)
 wg_library(scene
   LAYERS core noise model volume geometry io render sim scene
-  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/render_job.cpp scene/simulate.cpp
+  SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/bricks.cpp scene/render_job.cpp scene/simulate.cpp
   PUBLIC wg_render wg_sim wg_volume wg_model wg_core tomlplusplus::tomlplusplus
   PRIVATE wg_io TBB::tbb)
 # NanoVDB's HDDA calls fminf per step; without finite-math gcc emits a libm call (a third of

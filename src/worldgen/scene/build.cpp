@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <worldgen/core/atomic_file.h>
@@ -12,6 +16,7 @@
 #include <worldgen/io/heightmap_io.h>
 #include <worldgen/io/mesh_io.h>
 #include <worldgen/io/vdb_io.h>
+#include <worldgen/scene/bricks.h>
 #include <worldgen/scene/georeference.h>
 
 namespace wg::scene {
@@ -120,17 +125,16 @@ std::string BuildReport::to_json() const {
     for (const auto& f : v.files) files += (files.empty() ? "\"" : ", \"") + json_escape(f) + "\"";
     s += fmt::format(
         "{}\n    {{\"name\": \"{}\", \"kind\": \"{}\", \"active_voxels\": {}, \"leaf_nodes\": {}, \"memory_bytes\": {}, "
-        "\"estimated_bytes\": {}, \"seconds\": {:.3f}, \"files\": [{}]}}",
+        "\"estimated_bytes\": {}, \"seconds\": {:.3f}, \"bricks\": {}, \"files\": [{}]}}",
         i ? "," : "", json_escape(v.name), v.kind, v.active_voxels, v.leaf_nodes, v.memory_bytes, v.estimated_bytes,
-        v.seconds, files);
+        v.seconds, v.bricks, files);
   }
   s += "\n  ]\n}\n";
   return s;
 }
 
-std::vector<VolumeInstance> instantiate(const Scene& scene) {
+std::vector<VolumeInstance> instantiate(const Scene& scene, bool refuse_over_budget) {
   std::vector<VolumeInstance> out;
-  uint64_t total = 0;
   for (const VolumeDesc* v : scene.insertion_order()) {
     if (v->kind == "air_mass") continue;  // the simulation's initial state, not a baked volume
     VolumeInstance inst;
@@ -147,23 +151,36 @@ std::vector<VolumeInstance> instantiate(const Scene& scene) {
                                     scene.file.string(), v->key, v->voxel_size, inst.lattice.dims.x, inst.lattice.dims.y,
                                     inst.lattice.dims.z, classify_bytes / kMiB, scene.world.memory_budget_mib));
     inst.estimate = volume::estimate_memory(*inst.field, inst.lattice);
-    total += inst.estimate.bytes;
     out.push_back(std::move(inst));
   }
-  const uint64_t budget = scene.world.memory_budget_mib * kMiB;
-  if (total > budget) {
-    std::string parts;
-    for (const auto& i : out) parts += fmt::format("\n  {} ({}): {:.1f} MiB", i.desc->name, i.desc->kind, double(i.estimate.bytes) / kMiB);
-    throw BudgetError(fmt::format("{}: world.memory_budget_mib: the volumes need an estimated {:.1f} MiB, above the budget of {} MiB; "
-                                  "raise the budget or coarsen voxel_size:{}",
-                                  scene.file.string(), double(total) / kMiB, scene.world.memory_budget_mib, parts));
-  }
+  if (refuse_over_budget) check_budget(scene, out);
   return out;
+}
+
+void check_budget(const Scene& scene, const std::vector<VolumeInstance>& instances) {
+  uint64_t total = 0;
+  for (const auto& i : instances) total += i.estimate.bytes;
+  const uint64_t budget = scene.world.memory_budget_mib * kMiB;
+  if (total <= budget) return;
+  std::string parts;
+  for (const auto& i : instances) parts += fmt::format("\n  {} ({}): {:.1f} MiB", i.desc->name, i.desc->kind, double(i.estimate.bytes) / kMiB);
+  // a volume's leaves grow with the cube of 1 / voxel_size at most (with its square at a
+  // surface): coarsening every voxel by the cube root of the excess always fits
+  const double factor = std::ceil(std::cbrt(double(total) / double(budget)) * 20.0) / 20.0;
+  throw BudgetError(fmt::format("{}: world.memory_budget_mib: the volumes need an estimated {:.1f} MiB in memory at once, above the "
+                                "budget of {} MiB; raise the budget, or coarsen every voxel_size by {:.2f}× (that fits); "
+                                "`worldgen build` bakes such a world brick by brick instead:{}",
+                                scene.file.string(), double(total) / kMiB, scene.world.memory_budget_mib, factor, parts));
 }
 
 World bake_world(const Scene& scene, const Progress& progress, BuildReport* report) {
   World w;
   w.instances = instantiate(scene);
+  bake_instances(w, progress, report);
+  return w;
+}
+
+void bake_instances(World& w, const Progress& progress, BuildReport* report) {
   std::vector<const volume::BakedVolume*> earlier;
   for (auto& inst : w.instances) {
     volume::BakeOptions opt{inst.desc->name, progress};
@@ -177,14 +194,96 @@ World bake_world(const Scene& scene, const Progress& progress, BuildReport* repo
     earlier.push_back(baked.get());
     w.volumes.push_back(std::move(baked));
   }
-  return w;
 }
+
+namespace {
+
+// Moves `from` onto `to`: a file by rename(); a folder by exchanging it with the one there (so
+// `to` is never missing nor half written), the old one left at `from` for the caller to remove.
+void move_into_place(const fs::path& from, const fs::path& to) {
+  if (fs::is_directory(from) && fs::is_directory(to)) {
+    if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_EXCHANGE) != 0)
+      throw std::runtime_error(fmt::format("{}: cannot replace: {}", to.string(), std::strerror(errno)));
+    return;
+  }
+  if (fs::is_directory(to)) fs::remove_all(to);  // a folder where a file goes
+  fs::rename(from, to);
+}
+
+// Chooses the bricks' size: 32 blocks (256 voxels) a side, halved while one brick's bound
+// exceeds half of the budget.
+int brick_blocks_for(const BrickBaker& baker, size_t v, uint64_t budget) {
+  int b = kBrickBlocks;
+  while (b > 1 && baker.brick_bytes_bound(v, b) > budget / 2) b /= 2;
+  return b;
+}
+
+// Bakes volume v brick by brick (x major) into `dir`: a .vdb (and .nvdb) per brick holding
+// voxels, then bricks.toml. One brick is in memory at a time, with the parts of the earlier
+// volumes its priority test reads.
+void write_bricks(BrickBaker& baker, const VolumeInstance& inst, size_t v, const io::VdbFileInfo& info, bool nanovdb, uint64_t budget,
+                  const fs::path& dir, const Progress& progress, VolumeReport& rep) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(dir);
+  BrickManifest m;
+  m.volume = inst.desc->name;
+  m.kind = inst.desc->kind;
+  m.up_axis = info.up == io::UpAxis::Z ? "z" : "y";
+  m.lattice = inst.lattice;
+  m.brick_blocks = brick_blocks_for(baker, v, budget);
+  const Vec3i counts = m.brick_counts(), nb = volume::block_counts(inst.lattice);
+  const double total = double(counts.x) * double(counts.y) * double(counts.z);
+  const std::string stage = "bake " + m.volume + " (bricks)";
+  bool occupying = false;
+  double done = 0.0;
+  for (int bx = 0; bx < counts.x; ++bx)
+    for (int by = 0; by < counts.y; ++by)
+      for (int bz = 0; bz < counts.z; ++bz, done += 1.0) {
+        const Vec3i idx(bx, by, bz);
+        const volume::BlockRange r{idx * m.brick_blocks, min((idx + Vec3i(1)) * m.brick_blocks, nb)};
+        const Progress p{[&](std::string_view, double f) { progress(stage, (done + f) / total); }, progress.cancelled};
+        const auto brick = baker.bake(v, r, p);
+        const volume::BakeStats& st = brick->stats();
+        if (st.active_voxels == 0) continue;
+        occupying = occupying || brick->has_occupying();
+        const std::string stem = fmt::format("{}_{}_{}_{}", m.volume, bx, by, bz);
+        io::VdbFileInfo bi = info;
+        bi.extra["brick"] = fmt::format("{},{},{}", bx, by, bz);
+        bi.extra["brick_blocks"] = fmt::format("{},{},{} .. {},{},{}", r.lo.x, r.lo.y, r.lo.z, r.hi.x, r.hi.y, r.hi.z);
+        io::write_vdb(dir / (stem + ".vdb"), *brick, bi);
+        if (nanovdb) io::write_nvdb(dir / (stem + ".nvdb"), *brick, info.up);
+        m.bricks.push_back({idx, r, stem + ".vdb", st.active_voxels, st.leaf_nodes, uint64_t(fs::file_size(dir / (stem + ".vdb")))});
+        m.active_voxels += st.active_voxels;
+        m.leaf_nodes += st.leaf_nodes;
+        rep.memory_bytes = std::max(rep.memory_bytes, st.memory_bytes);
+      }
+  progress(stage, 1.0);
+  baker.finished(v, occupying);
+  write_file_atomic(dir / "bricks.toml", m.to_toml());
+  rep.active_voxels = m.active_voxels;
+  rep.leaf_nodes = m.leaf_nodes;
+  rep.bricks = m.bricks.size();
+  rep.seconds = seconds_since(t0);
+}
+
+}  // namespace
 
 BuildReport build(const Scene& scene, const BuildOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   BuildReport report;
   report.scene = scene.file.string();
-  World world = bake_world(scene, options.progress, &report);
+  World world;
+  world.instances = instantiate(scene, false);
+  uint64_t total = 0;
+  for (const auto& inst : world.instances) total += inst.estimate.bytes;
+  const uint64_t budget = scene.world.memory_budget_mib * kMiB;
+  // above the budget every volume is baked and written brick by brick (decisions 61)
+  const bool bricked = options.bricks.value_or(total > budget);
+  if (!bricked) {
+    check_budget(scene, world.instances);
+    bake_instances(world, options.progress, &report);
+  }
+  BrickBaker baker(world.instances);
 
   // write into a staging folder beside the outputs, then move every file in
   const fs::path out = options.out_dir;
@@ -210,9 +309,11 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
   info.up = io::parse_up_axis(options.up_axis.value_or(scene.exports.up_axis));
   const bool nanovdb = options.nanovdb.value_or(scene.exports.nanovdb);
   std::vector<std::pair<fs::path, fs::path>> moves;
-  for (size_t i = 0; i < world.volumes.size(); ++i) {
+  std::vector<fs::path> stale;  // the other form of a volume written now (bricks or one file)
+  for (size_t i = 0; i < world.instances.size(); ++i) {
     const auto& inst = world.instances[i];
     const auto& v = *inst.desc;
+    if (bricked) report.volumes.push_back({v.name, v.kind, {}, 0, 0, 0, inst.estimate.bytes, 0.0});
     auto& rep = report.volumes[i];
     const auto stage = [&](const std::string& name) {
       moves.emplace_back(staging / name, out / name);
@@ -221,8 +322,16 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
     };
     info.extra = {{"kind", v.kind}, {"seed", std::to_string(v.seed)}, {"version", "0.1.0"},
                   {"voxel_size", fmt::format("{}", v.voxel_size)}};
-    io::write_vdb(stage(v.name + ".vdb"), *world.volumes[i], info);
-    if (nanovdb) io::write_nvdb(stage(v.name + ".nvdb"), *world.volumes[i], info.up);
+    if (!bricked) {
+      io::write_vdb(stage(v.name + ".vdb"), *world.volumes[i], info);
+      if (nanovdb) io::write_nvdb(stage(v.name + ".nvdb"), *world.volumes[i], info.up);
+      stale.push_back(out / v.name / "bricks.toml");
+    } else {
+      write_bricks(baker, inst, i, info, nanovdb, budget, stage(v.name), options.progress, rep);
+      rep.files.back() = (out / v.name / "bricks.toml").string();
+      stale.push_back(out / (v.name + ".vdb"));
+      stale.push_back(out / (v.name + ".nvdb"));
+    }
     if (inst.terrain) {
       const auto& td = std::get<TerrainDesc>(v.params);
       const double texel = std::min(inst.terrain->texel_size_x(), inst.terrain->texel_size_z());
@@ -236,7 +345,7 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
         for (const auto& f : td.mesh_formats) io::write_mesh(stage(v.name + "." + f), mesh, ex);
       }
       if (!td.heightmap_formats.empty()) {
-        const auto& l = world.volumes[i]->lattice();
+        const auto& l = inst.lattice;
         const std::vector<float> h = inst.terrain->sample_heights(l.dims.x, l.dims.z);
         // GeoTIFFs carry the DEM's georeference (pixel (0, 0) at the lattice's min corner)
         const auto geo = terrain_georeference(inst, l.origin, l.voxel);
@@ -252,10 +361,20 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
       }
     }
     if (options.log)
-      options.log(fmt::format("{:<16} {:>12} active voxels {:>9.1f} MiB {:>7.2f} s", v.name, rep.active_voxels,
-                              double(rep.memory_bytes) / kMiB, rep.seconds));
+      options.log(fmt::format("{:<16} {:>12} active voxels {:>9.1f} MiB {:>7.2f} s{}", v.name, rep.active_voxels,
+                              double(rep.memory_bytes) / kMiB, rep.seconds,
+                              bricked ? fmt::format(" in {} bricks (the largest's memory)", rep.bricks) : std::string()));
   }
-  for (const auto& [from, to] : moves) fs::rename(from, to);
+  for (const auto& [from, to] : moves) move_into_place(from, to);
+  // a volume now written the other way: its old files go (a bricked folder by its manifest)
+  for (const fs::path& f : stale) {
+    std::error_code ec;
+    if (f.filename() == "bricks.toml") {
+      if (fs::exists(f, ec)) fs::remove_all(f.parent_path(), ec);
+    } else {
+      fs::remove(f, ec);
+    }
+  }
   cleanup.done = true;
   report.seconds = seconds_since(t0);
   return report;

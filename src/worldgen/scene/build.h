@@ -1,6 +1,7 @@
 // Scene stage 3: instantiate the validated scene — load height maps, make the fields, estimate
 // memory for every volume against world.memory_budget_mib, bake them in insertion order,
-// write `DIR/<name>.vdb` (+ terrain meshes and height maps) all-or-nothing.
+// write `DIR/<name>.vdb` (+ terrain meshes and height maps) all-or-nothing; above the budget,
+// bake and write each volume brick by brick into `DIR/<name>/` (bricks.h).
 #pragma once
 
 #include <filesystem>
@@ -30,6 +31,7 @@ struct VolumeReport {
   std::vector<std::string> files;
   uint64_t active_voxels = 0, leaf_nodes = 0, memory_bytes = 0, estimated_bytes = 0;
   double seconds = 0.0;
+  uint64_t bricks = 0;  ///< bricked builds: the bricks written (memory_bytes is the largest's)
 };
 
 struct BuildReport {
@@ -46,17 +48,26 @@ struct World {
   std::vector<std::unique_ptr<volume::BakedVolume>> volumes;
 };
 
-/// @brief Loads inputs and makes every volume's field and lattice; estimates memory and
-/// throws BudgetError (naming each volume's share) above `world.memory_budget_mib`.
-std::vector<VolumeInstance> instantiate(const Scene& scene);
+/// @brief Loads inputs and makes every volume's field and lattice; estimates memory and, if
+/// `refuse_over_budget`, throws BudgetError (naming each volume's share and what would fit)
+/// above `world.memory_budget_mib`.
+std::vector<VolumeInstance> instantiate(const Scene& scene, bool refuse_over_budget = true);
+
+/// @brief Throws instantiate()'s BudgetError where the instances' estimate exceeds the budget.
+void check_budget(const Scene& scene, const std::vector<VolumeInstance>& instances);
 
 /// @brief instantiate() then bake in insertion order (the priority rule across volumes).
 World bake_world(const Scene& scene, const Progress& progress, BuildReport* report = nullptr);
+/// @brief Bakes w.instances into w.volumes, in insertion order.
+void bake_instances(World& w, const Progress& progress, BuildReport* report = nullptr);
 
 struct BuildOptions {
   std::filesystem::path out_dir;
   std::optional<std::string> up_axis;  ///< overrides export.up_axis ("y" or "z")
   std::optional<bool> nanovdb;         ///< overrides export.nanovdb
+  /// @brief Bake and write brick by brick (true) or whole in memory (false); unset: bricks
+  /// exactly when the volumes' estimate exceeds world.memory_budget_mib.
+  std::optional<bool> bricks;
   Progress progress;
   std::function<void(const std::string&)> log;  ///< one line per finished step
 };
