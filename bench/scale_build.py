@@ -3,7 +3,7 @@ per second per core, peak resident memory and the baked grids' bytes per active 
 `worldgen build --report` and the kernel's peak RSS (/usr/bin/time). Refinement f divides every
 volume's voxel_size by f (f = 2: 8× the voxels). Needs scripts/build.sh done.
 
-    python3 bench/scale_build.py [--refine 1 2] [--threads N] [--budget-mib M]
+    python3 bench/scale_build.py [--refine 1 2] [--threads N] [--budget-mib M] [--bricks auto|always|never]
 """
 import argparse
 import json
@@ -36,7 +36,7 @@ def scene_copy(tmp, refine, budget):
     return path
 
 
-def run(refine, threads, budget):
+def run(refine, threads, budget, bricks):
     with tempfile.TemporaryDirectory() as tmp:
         scene = scene_copy(tmp, refine, budget)
         report = pathlib.Path(tmp) / "report.json"
@@ -45,6 +45,7 @@ def run(refine, threads, budget):
                str(pathlib.Path(tmp) / "out"), "--report", str(report)]
         if threads:
             cmd += ["--threads", str(threads)]
+        cmd += ["--bricks", bricks]
         p = subprocess.run(cmd, capture_output=True, text=True)
         if p.returncode != 0:
             print(f"refine {refine:g}: build failed ({p.returncode}): {p.stderr.strip()[-400:]}")
@@ -52,14 +53,15 @@ def run(refine, threads, budget):
         wall, peak_kib = timing.read_text().split()[-2:]
         r = json.loads(report.read_text())
     active = sum(v["active_voxels"] for v in r["volumes"])
-    baked = sum(v["memory_bytes"] for v in r["volumes"])
+    baked = sum(v["memory_bytes"] for v in r["volumes"])  # bricked: the largest brick of each
+    bricks = sum(v.get("bricks", 0) for v in r["volumes"])
     bake_s = sum(v["seconds"] for v in r["volumes"])
     cores = threads or os.cpu_count()
-    print(f"refine {refine:g} ({', '.join(v['name'] for v in r['volumes'])}): {active / 1e6:.1f} M active voxels, "
-          f"build {float(wall):.1f} s wall (bake {bake_s:.1f} s), "
-          f"{active / bake_s / cores / 1e6:.1f} M active voxels/s per core baking ({cores} cores), "
-          f"peak RSS {int(peak_kib) / 1024:.0f} MiB, baked grids {baked / active:.2f} B per active voxel "
-          f"(estimate {r['estimated_bytes'] / 2**20:.0f} MiB)")
+    how = f"in {bricks} bricks" if bricks else f"in memory, baked grids {baked / active:.2f} B per active voxel"
+    print(f"refine {refine:g}, budget {budget} MiB, {how}: {active / 1e6:.1f} M active voxels, "
+          f"build {float(wall):.1f} s wall (bake and write {bake_s:.1f} s), "
+          f"{active / float(wall) / cores / 1e6:.2f} M active voxels/s per core ({cores} cores), "
+          f"peak RSS {int(peak_kib) / 1024:.0f} MiB", flush=True)
 
 
 def main():
@@ -67,12 +69,13 @@ def main():
     ap.add_argument("--refine", type=float, nargs="+", default=[1, 2])
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--budget-mib", type=int, default=20000)
+    ap.add_argument("--bricks", default="auto", choices=["auto", "always", "never"])
     a = ap.parse_args()
     if not WORLDGEN.exists():
         sys.exit(f"{WORLDGEN}: not built (scripts/build.sh)")
     print(f"machine: {os.cpu_count()} cores")
     for f in a.refine:
-        run(f, a.threads, a.budget_mib)
+        run(f, a.threads, a.budget_mib, a.bricks)
 
 
 if __name__ == "__main__":

@@ -131,3 +131,81 @@ def test_procedural_terrain_exports_obj_and_height_maps(tmp_path):
     w, h, depth = png_bit_depth(out / "ridges_height.png")
     assert depth == 16 and w > 100 and h > 100
     assert (out / "ridges_height.exr").read_bytes()[:4] == b"\x76\x2f\x31\x01"  # OpenEXR magic
+
+
+@pytest.fixture(scope="module")
+def bricked_build(tmp_path_factory):
+    """The default scene built brick by brick: (output folder, report)."""
+    out = tmp_path_factory.mktemp("bricked") / "out"
+    report = out.parent / "report.json"
+    run("build", ROOT / "scenes" / "default.toml", "--out", out, "--report", report, "--bricks", "always", check=True)
+    return out, json.loads(report.read_text())
+
+
+def test_bricked_default_scene_is_the_in_memory_one(default_build, bricked_build):
+    """Every brick's density equals the in-memory volume's over the brick's blocks, and the
+    bricks hold the same active voxels (their type and material: the C++ BrickedBuild tests,
+    pyopenvdb reading no int32 grids)."""
+    whole_out, whole_report, _ = default_build
+    out, rep = bricked_build
+    whole = {v["name"]: v for v in json.loads(whole_report.read_text())["volumes"]}
+    assert sorted(p.name for p in out.iterdir()) == sorted(list(VOLUMES) + ["valley.ply"])
+    for v in rep["volumes"]:
+        name = v["name"]
+        manifest = tomllib.loads((out / name / "bricks.toml").read_text())
+        assert manifest["format"] == "worldgen-bricks" and manifest["volume"] == name
+        assert v["active_voxels"] == whole[name]["active_voxels"] == manifest["active_voxels"]
+        assert v["leaf_nodes"] == whole[name]["leaf_nodes"]
+        assert v["bricks"] == len(manifest["brick"]) > 1
+        assert sorted(p.name for p in (out / name).iterdir()) == sorted([b["file"] for b in manifest["brick"]] + ["bricks.toml"])
+        ref = vdb.read(str(whole_out / f"{name}.vdb"), "density")
+        total = 0
+        for b in manifest["brick"]:
+            grid = vdb.read(str(out / name / b["file"]), "density")
+            assert grid.transform.indexToWorld((3, 4, 5)) == ref.transform.indexToWorld((3, 4, 5))
+            lo = [8 * x for x in b["blocks_lo"]]
+            shape = tuple(8 * (h - l) for l, h in zip(b["blocks_lo"], b["blocks_hi"]))
+            mine, theirs = np.zeros(shape, np.float32), np.zeros(shape, np.float32)
+            grid.copyToArray(mine, ijk=lo)
+            ref.copyToArray(theirs, ijk=lo)
+            assert np.array_equal(mine, theirs), f"{name} brick {b['index']}"
+            (alo, ahi) = grid.evalActiveVoxelBoundingBox()
+            assert all(l <= a and h >= z for l, a, h, z in zip(lo, alo, [l + s - 1 for l, s in zip(lo, shape)], ahi)), "a brick stays in its blocks"
+            assert grid.activeVoxelCount() == b["active_voxels"]
+            total += b["active_voxels"]
+        assert total == whole[name]["active_voxels"]
+    listed = run("info", out / "deck" / "bricks.toml", check=True).stdout
+    assert f"{whole['deck']['active_voxels']} active voxels" in listed
+    assert "256 voxels a side" in listed
+
+
+def test_a_world_above_the_budget_is_bricked_and_render_refuses_it(tmp_path):
+    """Above world.memory_budget_mib `build` bakes brick by brick on its own; `render` refuses,
+    naming each volume's share and a coarsening that fits; `--bricks never` refuses too."""
+    text = (ROOT / "scenes" / "cumulus_study.toml").read_text().replace("memory_budget_mib = 2048", "memory_budget_mib = 16")
+    scene = tmp_path / "tight.toml"
+    scene.write_text(text)
+    dry = run("build", scene, "--out", tmp_path / "x", "--dry-run", check=True)
+    assert "above it: `build` bakes brick by brick" in dry.stdout
+    run("build", scene, "--out", tmp_path / "out", check=True)
+    assert (tmp_path / "out" / "puff" / "bricks.toml").exists() and not (tmp_path / "out" / "puff.vdb").exists()
+    refused = run("render", scene, "-o", tmp_path / "img.png", "--spp", "1", "--width", "8", "--height", "8")
+    assert refused.returncode == 2
+    assert "world.memory_budget_mib" in refused.stderr and "coarsen every voxel_size by" in refused.stderr and "puff (cumulus)" in refused.stderr
+    never = run("build", scene, "--out", tmp_path / "never", "--bricks", "never")
+    assert never.returncode == 2 and "world.memory_budget_mib" in never.stderr and not (tmp_path / "never").exists()
+    # an in-memory build into the same folder replaces the bricks by the one file
+    run("build", ROOT / "scenes" / "cumulus_study.toml", "--out", tmp_path / "out", check=True)
+    assert (tmp_path / "out" / "puff.vdb").exists() and not (tmp_path / "out" / "puff").exists()
+    bad = run("build", scene, "--out", tmp_path / "out", "--bricks", "sometimes")
+    assert bad.returncode == 2 and "--bricks" in bad.stderr
+
+
+def test_info_names_a_wrong_manifest_field(tmp_path, bricked_build):
+    out, _ = bricked_build
+    text = (out / "cumulus" / "bricks.toml").read_text()
+    bad = tmp_path / "bricks.toml"
+    bad.write_text(text.replace("brick_blocks = 32", "brick_blocks = 9000"))
+    proc = run("info", bad)
+    assert proc.returncode == 2
+    assert f"{bad}: brick_blocks: must be an integer in [1, 4096], got 9000" in proc.stderr

@@ -207,7 +207,7 @@ uint64_t BrickBaker::brick_bytes_bound(size_t v, int brick_blocks) const {
   // a brick's leaves: 6 bytes a voxel baked, 8 more while its int32 grids are written
   const uint64_t blocks = uint64_t(brick_blocks) * uint64_t(brick_blocks) * uint64_t(brick_blocks);
   const uint64_t leaf = uint64_t(model::kBlockVoxels) * 14 + 512;
-  uint64_t bytes = blocks * leaf + (uint64_t(16) << 20);
+  uint64_t bytes = blocks * leaf;
   // the earlier volumes' parts: at most the blocks that cover the brick's box (finer voxels cost more)
   const double side = double(brick_blocks * model::kBlockDim) * m_instances[v].lattice.voxel;
   for (size_t u = 0; u < v; ++u) {

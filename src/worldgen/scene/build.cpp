@@ -211,10 +211,10 @@ void move_into_place(const fs::path& from, const fs::path& to) {
 }
 
 // Chooses the bricks' size: 32 blocks (256 voxels) a side, halved while one brick's bound
-// exceeds half of the budget.
+// exceeds half of the budget, 4 blocks (32 voxels) at least.
 int brick_blocks_for(const BrickBaker& baker, size_t v, uint64_t budget) {
   int b = kBrickBlocks;
-  while (b > 1 && baker.brick_bytes_bound(v, b) > budget / 2) b /= 2;
+  while (b > 4 && baker.brick_bytes_bound(v, b) > budget / 2) b /= 2;
   return b;
 }
 
