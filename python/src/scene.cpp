@@ -3,6 +3,8 @@
 // dense numpy crops of every volume's grids and their world bounds.
 #include "common.h"
 
+#include <memory>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -10,6 +12,8 @@
 #include <toml++/toml.h>
 
 #include <worldgen/core/error.h>
+#include <worldgen/io/vdb_io.h>
+#include <worldgen/scene/bricks.h>
 #include <worldgen/scene/build.h>
 #include <worldgen/scene/scene.h>
 
@@ -137,7 +141,7 @@ void bind_scene(nb::module_& m) {
   m.def(
       "build",
       [](const Scene& scene, const std::filesystem::path& out_dir, nb::object progress, std::optional<std::string> up_axis,
-         std::optional<bool> nanovdb) {
+         std::optional<bool> nanovdb, std::optional<bool> bricks) {
         if (up_axis && *up_axis != "y" && *up_axis != "z")
           throw wg::InputError(fmt::format("up_axis: must be \"y\" or \"z\", got \"{}\"", *up_axis));
         const std::string json = run_hooked<std::string>(progress, [&](const wg::Progress& p) {
@@ -145,15 +149,18 @@ void bind_scene(nb::module_& m) {
           o.out_dir = out_dir;
           o.up_axis = up_axis;
           o.nanovdb = nanovdb;
+          o.bricks = bricks;
           o.progress = p;
           return wg::scene::build(scene, o).to_json();
         });
         return json_loads(json);
       },
       nb::arg("scene"), nb::arg("out_dir"), nb::arg("progress") = nb::none(), nb::kw_only(), nb::arg("up_axis") = nb::none(),
-      nb::arg("nanovdb") = nb::none(),
+      nb::arg("nanovdb") = nb::none(), nb::arg("bricks") = nb::none(),
       "`worldgen build`: bakes every volume and writes OUT_DIR/<name>.vdb (and terrain meshes, height maps), all or nothing. "
-      "up_axis (\"y\" | \"z\") and nanovdb override the scene's [export] table. "
+      "up_axis (\"y\" | \"z\") and nanovdb override the scene's [export] table; bricks=True bakes and writes every volume brick by "
+      "brick into OUT_DIR/<name>/ (bricks.toml lists them), False refuses above world.memory_budget_mib, None (default) bricks "
+      "exactly above it. "
       "progress(stage, fraction) is called on this thread; returning True or Ctrl-C cancels. Returns the build report.");
 
   nb::class_<PyWorld>(m, "World", "A baked world: every volume's grids in memory.")
@@ -209,6 +216,59 @@ void bind_scene(nb::module_& m) {
           nb::arg("volume"), nb::arg("lo") = nb::none(), nb::arg("hi") = nb::none(),
           "Dense crop of the voxels [lo, hi) (index space, default the whole lattice): a dict of numpy arrays "
           "density (float32), type and material (int32), shaped (z, y, x), and the crop's world bounds.");
+
+  m.def(
+      "read_dense",
+      [](const std::filesystem::path& path, std::optional<wg::Vec3i> lo, std::optional<wg::Vec3i> hi, uint64_t budget_mib) {
+        const uint64_t budget = budget_mib * 1024 * 1024;
+        const bool bricked = path.extension() == ".toml";
+        std::optional<wg::scene::BrickManifest> manifest;
+        std::unique_ptr<wg::io::VdbVolumeFile> file;
+        wg::Vec3i a, b;
+        double voxel = 0.0;
+        {
+          nb::gil_scoped_release release;
+          if (bricked) {
+            manifest = wg::scene::read_brick_manifest(path);
+            a = wg::Vec3i(0), b = manifest->lattice.dims, voxel = manifest->lattice.voxel;
+          } else {
+            file = std::make_unique<wg::io::VdbVolumeFile>(path, budget);
+            file->active_box(a, b);
+            voxel = file->voxel_size();
+          }
+        }
+        a = lo.value_or(a), b = hi.value_or(b);
+        if (!(b.x > a.x && b.y > a.y && b.z > a.z))
+          throw nb::value_error(fmt::format("read_dense: hi must exceed lo on every axis, got lo ({}, {}, {}), hi ({}, {}, {})", a.x, a.y, a.z,
+                                            b.x, b.y, b.z).c_str());
+        const wg::Vec3i d = b - a;
+        const uint64_t cells = uint64_t(d.x) * uint64_t(d.y) * uint64_t(d.z);
+        if (cells * 12 > budget)
+          throw wg::BudgetError(fmt::format("read_dense {}: a {} × {} × {} crop needs {:.0f} MiB, above budget_mib ({} MiB)", path.string(),
+                                            d.x, d.y, d.z, double(cells * 12) / 1048576.0, budget_mib));
+        std::vector<float> dens(cells);
+        std::vector<int32_t> type(cells), mat(cells);
+        {
+          nb::gil_scoped_release release;
+          if (bricked) wg::scene::read_bricks_dense(path, a, d, dens.data(), type.data(), mat.data(), budget);
+          else file->dense(a, d, a, d, dens.data(), type.data(), mat.data());
+        }
+        const std::vector<size_t> shape = {size_t(d.z), size_t(d.y), size_t(d.x)};
+        nb::dict out;
+        out["density"] = to_numpy(std::move(dens), shape);
+        out["type"] = to_numpy(std::move(type), shape);
+        out["material"] = to_numpy(std::move(mat), shape);
+        out["index_min"] = a;
+        out["index_max"] = b;
+        out["voxel_size"] = voxel;
+        if (manifest) out["bounds"] = wg::Box3d{manifest->lattice.origin + wg::Vec3d(a) * voxel, manifest->lattice.origin + wg::Vec3d(b) * voxel};
+        return out;
+      },
+      nb::arg("path"), nb::arg("lo") = nb::none(), nb::arg("hi") = nb::none(), nb::kw_only(), nb::arg("budget_mib") = 4096,
+      "Dense crop [lo, hi) (index space) of a built volume — a .vdb, or a bricked volume's bricks.toml read as one volume "
+      "(only the bricks the crop overlaps are opened) — as World.dense gives it: density (float32), type and material (int32) "
+      "shaped (z, y, x), index_min, index_max, voxel_size (and bounds, m, for a bricked volume). Default crop: the .vdb's "
+      "active voxels, or the bricked volume's whole lattice. Files are read in a child process: a corrupt one raises.");
 
   m.def(
       "bake",

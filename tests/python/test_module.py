@@ -1,6 +1,7 @@
 """The Python module `worldgen` against independent sources: the library's own noise printed
 by a C++ tool (bit for bit), SPEC §2's and §7a's published values, OpenVDB's Python module
 reading the files we write, the command line's messages, and the render written to a file."""
+import copy
 import json
 import os
 import pathlib
@@ -245,6 +246,47 @@ def test_dense_crop_equals_what_openvdb_reads(small_build):
     assert sub["bounds"] == ((-200.0, 200.0, -160.0), (200.0, 400.0, 0.0))
     with pytest.raises(KeyError, match="no volume"):
         world.dense("nothing")
+
+
+def test_bricked_build_reads_back_as_one_volume(tmp_path):
+    """build(bricks=True) writes DIR/<name>/ bricks; read_dense of its bricks.toml is the
+    in-memory bake's dense crop exactly (density, type, material), over the whole lattice and
+    over a crop that straddles bricks; read_dense of an in-memory build's .vdb is too."""
+    doc = copy.deepcopy(SMALL)
+    doc["material"].append({"name": "ground", "color": [0.3, 0.3, 0.2]})
+    doc["volume"] = [
+        {"name": "ground", "kind": "terrain", "min": [0.0, 0.0, 0.0], "max": [3000.0, 500.0, 2600.0], "voxel_size": 10.0,
+         "texel_size": 150.0, "base_height": 200.0, "material": "ground", "detail": {"amplitude": 90.0}},
+        {"name": "deck", "kind": "cloud_layer", "min": [-100.0, 150.0, -100.0], "max": [3100.0, 420.0, 2700.0], "voxel_size": 13.0,
+         "material": "cloud"},
+    ]
+    scene = worldgen.Scene.from_dict(doc, file=str(tmp_path / "bricks.toml"))
+    report = worldgen.build(scene, tmp_path / "bricks", bricks=True)
+    worldgen.build(scene, tmp_path / "whole", bricks=False)
+    assert [v["bricks"] for v in report["volumes"]] == [4, 4]
+    deck = tomllib.loads((tmp_path / "bricks" / "deck" / "bricks.toml").read_text())
+    assert deck["brick_blocks"] == 16
+    world = worldgen.bake(scene)
+    for name in ("ground", "deck"):
+        ref = world.dense(name)
+        got = worldgen.read_dense(tmp_path / "bricks" / name / "bricks.toml")
+        assert got["bounds"] == ref["bounds"] and got["voxel_size"] == ref["voxel_size"]
+        for grid in ("density", "type", "material"):
+            assert np.array_equal(got[grid], ref[grid]), f"{name} {grid}"
+        assert got["density"].max() > 0.4
+        # a crop across a brick boundary (256 voxels for the ground, 128 for the deck: its bricks
+        # halve to fit half the budget beside the ground's parts)
+        (x0, z0, x1, z1) = (240, 200, 280, 258) if name == "ground" else (100, 100, 140, 200)
+        sub = worldgen.read_dense(tmp_path / "bricks" / name / "bricks.toml", lo=(x0, 3, z0), hi=(x1, 20, z1))
+        for grid in ("density", "type", "material"):
+            assert np.array_equal(sub[grid], ref[grid][z0:z1, 3:20, x0:x1]), f"{name} {grid} crop"
+        assert sub["density"].max() > 0.0
+        one = worldgen.read_dense(tmp_path / "whole" / f"{name}.vdb", lo=(0, 0, 0), hi=tuple(reversed(ref["density"].shape)))
+        for grid in ("density", "type", "material"):
+            assert np.array_equal(one[grid], ref[grid]), f"{name}.vdb {grid}"
+    (tmp_path / "junk.vdb").write_bytes(b"not a vdb")
+    with pytest.raises(worldgen.InputError, match="junk.vdb"):
+        worldgen.read_dense(tmp_path / "junk.vdb")
 
 
 # --- render: numpy equals the file, progress, cancellation ------------------------------------

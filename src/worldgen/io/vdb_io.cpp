@@ -2,6 +2,7 @@
 
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <sstream>
 
 #include <cmath>
@@ -200,6 +201,66 @@ std::string describe_vdb(const fs::path& path) {
     }
   }
   return os.str();
+}
+
+struct VdbVolumeFile::Impl {
+  openvdb::FloatGrid::Ptr density;
+  openvdb::Int32Grid::Ptr type, material;
+};
+
+VdbVolumeFile::VdbVolumeFile(const fs::path& path, uint64_t budget) : m(std::make_unique<Impl>()) {
+  const volume::UntrustedVdb file = volume::read_untrusted_vdb(path, nullptr, budget);
+  for (const openvdb::GridBase::Ptr& g : file.grids) {
+    if (g->getName() == "density") m->density = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+    if (g->getName() == "type") m->type = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+    if (g->getName() == "material") m->material = openvdb::gridPtrCast<openvdb::Int32Grid>(g);
+  }
+  if (!m->density) throw InputError(fmt::format("{}: no float grid named 'density'", path.string()));
+  const auto same = [&](const openvdb::GridBase::Ptr& g) { return !g || g->transform() == m->density->transform(); };
+  if (!same(m->type) || !same(m->material))
+    throw InputError(fmt::format("{}: the 'type' and 'material' grids' transforms differ from the density's", path.string()));
+}
+
+VdbVolumeFile::~VdbVolumeFile() = default;
+
+void VdbVolumeFile::active_box(Vec3i& lo, Vec3i& hi) const {
+  const openvdb::CoordBBox b = m->density->evalActiveVoxelBoundingBox();
+  if (b.empty()) {
+    lo = hi = Vec3i(0);
+    return;
+  }
+  lo = {b.min().x(), b.min().y(), b.min().z()};
+  hi = Vec3i(b.max().x(), b.max().y(), b.max().z()) + Vec3i(1);
+}
+
+double VdbVolumeFile::voxel_size() const { return m->density->voxelSize()[0]; }
+
+Vec3d VdbVolumeFile::index_origin() const {
+  const openvdb::Vec3d o = m->density->transform().indexToWorld(openvdb::Vec3d(0, 0, 0));
+  return {o.x(), o.y(), o.z()};
+}
+
+uint64_t VdbVolumeFile::active_voxels() const { return m->density->activeVoxelCount(); }
+
+void VdbVolumeFile::dense(const Vec3i& lo, const Vec3i& dims, const Vec3i& out_lo, const Vec3i& out_dims, float* density, int32_t* type,
+                          int32_t* material) const {
+  const Vec3i end = lo + dims, out_end = out_lo + out_dims;
+  WG_CHECK(lo.x >= out_lo.x && lo.y >= out_lo.y && lo.z >= out_lo.z && end.x <= out_end.x && end.y <= out_end.y && end.z <= out_end.z);
+  const auto d = m->density->getConstAccessor();
+  std::optional<openvdb::Int32Grid::ConstAccessor> t, mt;
+  if (m->type) t.emplace(m->type->getConstAccessor());
+  if (m->material) mt.emplace(m->material->getConstAccessor());
+  const size_t sx = size_t(out_dims.x), sxy = sx * size_t(out_dims.y);
+  for (int k = lo.z; k < end.z; ++k)
+    for (int j = lo.y; j < end.y; ++j)
+      for (int i = lo.x; i < end.x; ++i) {
+        const openvdb::Coord ijk(i, j, k);
+        const size_t n = size_t(k - out_lo.z) * sxy + size_t(j - out_lo.y) * sx + size_t(i - out_lo.x);
+        const bool on = d.isValueOn(ijk);
+        if (density) density[n] = on ? d.getValue(ijk) : 0.0f;
+        if (type) type[n] = on && t ? t->getValue(ijk) : 0;
+        if (material) material[n] = on && mt ? mt->getValue(ijk) : 0;
+      }
 }
 
 }  // namespace wg::io

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -56,5 +57,33 @@ void write_dense_vdb(const std::filesystem::path& path, const DenseLayout& layou
 /// @brief Human-readable summary of any .vdb file (grids, types, voxel counts, transforms,
 /// metadata) for `worldgen info`. Throws InputError if it cannot be read.
 std::string describe_vdb(const std::filesystem::path& path);
+
+/// @brief A volume's `.vdb` read back: `density` (float) and, where present, `type` and
+/// `material` (int32). Read in a child process (a corrupt or hostile file is an InputError
+/// naming it; grids above `budget` bytes are refused before they are read).
+class VdbVolumeFile {
+ public:
+  VdbVolumeFile(const std::filesystem::path& path, uint64_t budget);
+  ~VdbVolumeFile();
+  VdbVolumeFile(const VdbVolumeFile&) = delete;
+  VdbVolumeFile& operator=(const VdbVolumeFile&) = delete;
+
+  /// @brief The density's active voxels' index box [lo, hi) (empty: lo = hi = 0).
+  void active_box(Vec3i& lo, Vec3i& hi) const;
+  /// @brief The edge of a voxel, m, and the world position of voxel (0, 0, 0)'s centre, in
+  /// the file's frame.
+  double voxel_size() const;
+  Vec3d index_origin() const;
+  uint64_t active_voxels() const;
+  /// @brief The voxels [lo, lo + dims) into arrays laid out over [out_lo, out_lo + out_dims)
+  /// (x fastest; the box must lie inside it): density, type and material where the density is
+  /// active, 0 elsewhere; any output may be null.
+  void dense(const Vec3i& lo, const Vec3i& dims, const Vec3i& out_lo, const Vec3i& out_dims, float* density, int32_t* type,
+             int32_t* material) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m;
+};
 
 }  // namespace wg::io

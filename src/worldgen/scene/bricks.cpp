@@ -10,6 +10,7 @@
 
 #include <worldgen/core/error.h>
 #include <worldgen/core/message.h>
+#include <worldgen/io/vdb_io.h>
 #include <worldgen/scene/build.h>
 #include <worldgen/scene/toml_reader.h>
 
@@ -163,6 +164,22 @@ std::string describe_bricks(const fs::path& path) {
     s += fmt::format("  brick {} blocks {} .. {}: {} ({} active voxels, {} leaves)\n", vec(b.index), vec(b.blocks.lo), vec(b.blocks.hi),
                      quote(b.file), b.active_voxels, b.leaf_nodes);
   return s;
+}
+
+void read_bricks_dense(const fs::path& manifest, const Vec3i& lo, const Vec3i& dims, float* density, int32_t* type, int32_t* material,
+                       uint64_t budget) {
+  const BrickManifest m = read_brick_manifest(manifest);
+  const size_t cells = size_t(dims.x) * size_t(dims.y) * size_t(dims.z);
+  if (density) std::fill_n(density, cells, 0.0f);
+  if (type) std::fill_n(type, cells, 0);
+  if (material) std::fill_n(material, cells, 0);
+  const Vec3i end = lo + dims;
+  for (const BrickEntry& b : m.bricks) {
+    const Vec3i a = max(b.blocks.lo * model::kBlockDim, lo), z = min(b.blocks.hi * model::kBlockDim, end);
+    if (a.x >= z.x || a.y >= z.y || a.z >= z.z) continue;
+    const io::VdbVolumeFile f(manifest.parent_path() / b.file, budget);
+    f.dense(a, z - a, lo, dims, density, type, material);
+  }
 }
 
 // ---------------------------------------------------------------------------------------

@@ -54,6 +54,12 @@ BrickManifest read_brick_manifest(const std::filesystem::path& path);
 /// file checked to exist with the recorded size.
 std::string describe_bricks(const std::filesystem::path& path);
 
+/// @brief The voxels [lo, lo + dims) of a bricked volume into dense arrays (x fastest; voxels
+/// in no brick are 0), reading only the bricks that overlap the box, each in a child process
+/// (a corrupt brick is an InputError naming it); any output may be null.
+void read_bricks_dense(const std::filesystem::path& manifest, const Vec3i& lo, const Vec3i& dims, float* density, int32_t* type,
+                       int32_t* material, uint64_t budget);
+
 /// @brief Bakes bricks of the volumes of one scene, in insertion order. A brick of volume v
 /// applies the insertion priority of every earlier volume that holds occupying voxels: the
 /// part of it the brick needs is baked again beside it (recursively), so no earlier volume
