@@ -52,16 +52,19 @@ def run(refine, threads, budget, bricks):
             return
         wall, peak_kib = timing.read_text().split()[-2:]
         r = json.loads(report.read_text())
+        out_bytes = sum(f.stat().st_size for f in (pathlib.Path(tmp) / "out").rglob("*") if f.is_file())
     active = sum(v["active_voxels"] for v in r["volumes"])
     baked = sum(v["memory_bytes"] for v in r["volumes"])  # bricked: the largest brick of each
     bricks = sum(v.get("bricks", 0) for v in r["volumes"])
+    leaf_voxels = 512 * sum(v["leaf_nodes"] for v in r["volumes"])
     bake_s = sum(v["seconds"] for v in r["volumes"])
     cores = threads or os.cpu_count()
     how = f"in {bricks} bricks" if bricks else f"in memory, baked grids {baked / active:.2f} B per active voxel"
     print(f"refine {refine:g}, budget {budget} MiB, {how}: {active / 1e6:.1f} M active voxels, "
-          f"build {float(wall):.1f} s wall (bake and write {bake_s:.1f} s), "
+          f"build {float(wall):.1f} s wall (volumes {bake_s:.1f} s), "
           f"{active / float(wall) / cores / 1e6:.2f} M active voxels/s per core ({cores} cores), "
-          f"peak RSS {int(peak_kib) / 1024:.0f} MiB", flush=True)
+          f"peak RSS {int(peak_kib) / 1024:.0f} MiB, files {out_bytes / 2**30:.2f} GiB ({out_bytes / active:.2f} B per active voxel), "
+          f"{leaf_voxels / 1e6:.0f} M voxels in leaves", flush=True)
 
 
 def main():

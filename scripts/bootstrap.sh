@@ -38,9 +38,11 @@ fi
 
 # Debian's python3-openvdb and python3-gdal work with /usr/bin/python3 only: build the venv on it.
 # nanobind and scikit-build-core build the Python module (scripts/install-python.sh)
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import trimesh, pytest, nanobind, scikit_build_core" 2>/dev/null; then
+# distributed: worldgen.dask's engine (a LocalCluster in the tests)
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import trimesh, pytest, nanobind, scikit_build_core, distributed" 2>/dev/null; then
   [ -x .venv/bin/python ] || /usr/bin/python3 -m venv --system-site-packages .venv
-  .venv/bin/python -m pip install --quiet --disable-pip-version-check "trimesh>=4,<5" "nanobind>=2.4,<3" "scikit-build-core>=0.10"
+  .venv/bin/python -m pip install --quiet --disable-pip-version-check "trimesh>=4,<5" "nanobind>=2.4,<3" "scikit-build-core>=0.10" \
+    "distributed>=2024.8"
 fi
 if [ "$with_mitsuba" = 1 ] && ! .venv/bin/python -c "import mitsuba" 2>/dev/null; then
   .venv/bin/python -m pip install --quiet --disable-pip-version-check "mitsuba==3.9.1"

@@ -4,13 +4,18 @@
 #include "common.h"
 
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <nanobind/stl/filesystem.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
 #include <toml++/toml.h>
 
+#include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
 #include <worldgen/io/vdb_io.h>
 #include <worldgen/scene/bricks.h>
@@ -109,9 +114,128 @@ const wg::volume::BakedVolume& volume_named(const PyWorld& w, const std::string&
   throw nb::key_error(fmt::format("no volume \"{}\" in this world (it has: {})", name, names).c_str());
 }
 
+// A scene's volumes made ready to bake, kept per process for the brick tasks of
+// worldgen.dask (a worker bakes many bricks of one scene): keyed by the scene's file and text.
+struct Instances {
+  Scene scene;
+  std::vector<wg::scene::VolumeInstance> instances;
+};
+
+std::shared_ptr<const Instances> instances_of(const Scene& scene) {
+  static std::mutex mutex;
+  static std::vector<std::pair<std::string, std::shared_ptr<const Instances>>> cache;  // the last two scenes
+  const std::string key = scene.file.string() + '\0' + scene.text;
+  std::lock_guard lock(mutex);
+  for (const auto& [k, v] : cache)
+    if (k == key) return v;
+  auto made = std::make_shared<Instances>();
+  made->scene = scene;
+  made->instances = wg::scene::instantiate(made->scene, false, false);
+  cache.emplace_back(key, made);
+  if (cache.size() > 2) cache.erase(cache.begin());
+  return made;
+}
+
+nb::dict entry_dict(const wg::scene::BrickEntry& e) {
+  nb::dict d;
+  d["index"] = e.index;
+  d["blocks_lo"] = e.blocks.lo;
+  d["blocks_hi"] = e.blocks.hi;
+  d["file"] = e.file;
+  d["active_voxels"] = e.active_voxels;
+  d["leaf_nodes"] = e.leaf_nodes;
+  d["file_bytes"] = e.file_bytes;
+  return d;
+}
+
+wg::io::UpAxis up_of(const Scene& scene, const std::optional<std::string>& up_axis) {
+  if (up_axis && *up_axis != "y" && *up_axis != "z") throw wg::InputError(fmt::format("up_axis: must be \"y\" or \"z\", got \"{}\"", *up_axis));
+  return wg::io::parse_up_axis(up_axis.value_or(scene.exports.up_axis));
+}
+
+void bind_bricks(nb::module_& m) {
+  // the pieces of a bricked build, for worldgen.dask: each call is independent of the others
+  // but for the earlier volumes' occupancy, which the caller passes
+  m.def(
+      "_brick_plan",
+      [](const Scene& scene) {
+        nb::gil_scoped_release release;
+        auto in = instances_of(scene);
+        const wg::scene::BrickBaker baker(in->instances);
+        const uint64_t budget = scene.world.memory_budget_mib * 1024 * 1024;
+        std::vector<std::tuple<std::string, std::string, int, wg::Vec3i>> plan;
+        for (size_t v = 0; v < in->instances.size(); ++v) {
+          const int b = baker.brick_blocks_for(v, budget);
+          plan.emplace_back(in->instances[v].desc->name, in->instances[v].desc->kind, b, wg::scene::brick_counts(in->instances[v].lattice, b));
+        }
+        return plan;
+      },
+      nb::arg("scene"), "Per volume in insertion order: (name, kind, brick_blocks, bricks per axis).");
+  m.def(
+      "_write_brick",
+      [](const Scene& scene, size_t volume, wg::Vec3i index, int brick_blocks, std::vector<bool> occupying, const std::filesystem::path& dir,
+         std::optional<std::string> up_axis, std::optional<bool> nanovdb) -> nb::object {
+        wg::scene::BrickResult r;
+        {
+          nb::gil_scoped_release release;
+          auto in = instances_of(scene);
+          if (volume >= in->instances.size() || occupying.size() != volume)
+            throw wg::InputError(fmt::format("_write_brick: volume {} of {} with {} occupancy flags", volume, in->instances.size(), occupying.size()));
+          wg::scene::BrickBaker baker(in->instances);
+          for (size_t u = 0; u < volume; ++u) baker.finished(u, occupying[u]);
+          const auto info = wg::scene::volume_file_info(in->scene, *in->instances[volume].desc, up_of(scene, up_axis));
+          std::filesystem::create_directories(dir);
+          r = wg::scene::write_brick(baker, volume, index, brick_blocks, info, nanovdb.value_or(scene.exports.nanovdb), dir, {});
+        }
+        if (!r.entry) return nb::none();
+        nb::dict d = entry_dict(*r.entry);
+        d["occupying"] = r.occupying;
+        d["memory_bytes"] = r.memory_bytes;
+        return d;
+      },
+      nb::arg("scene"), nb::arg("volume"), nb::arg("index"), nb::arg("brick_blocks"), nb::arg("occupying"), nb::arg("dir"),
+      nb::arg("up_axis") = nb::none(), nb::arg("nanovdb") = nb::none(),
+      "Bakes and writes one brick (the same bytes as `worldgen build` makes of it); its manifest entry, or None if it is empty.");
+  m.def(
+      "_write_manifest",
+      [](const Scene& scene, size_t volume, int brick_blocks, const nb::list& entries, const std::filesystem::path& dir,
+         std::optional<std::string> up_axis) {
+        auto in = instances_of(scene);
+        if (volume >= in->instances.size()) throw wg::InputError(fmt::format("_write_manifest: no volume {}", volume));
+        std::vector<wg::scene::BrickEntry> es;
+        for (nb::handle h : entries) {
+          const nb::dict d = nb::cast<nb::dict>(h);
+          es.push_back({nb::cast<wg::Vec3i>(d["index"]), {nb::cast<wg::Vec3i>(d["blocks_lo"]), nb::cast<wg::Vec3i>(d["blocks_hi"])},
+                        nb::cast<std::string>(d["file"]), nb::cast<uint64_t>(d["active_voxels"]), nb::cast<uint64_t>(d["leaf_nodes"]),
+                        nb::cast<uint64_t>(d["file_bytes"])});
+        }
+        const auto info = wg::scene::volume_file_info(in->scene, *in->instances[volume].desc, up_of(scene, up_axis));
+        const auto manifest = wg::scene::make_manifest(in->instances[volume], info, brick_blocks, std::move(es));
+        wg::write_file_atomic(dir / "bricks.toml", manifest.to_toml());
+      },
+      nb::arg("scene"), nb::arg("volume"), nb::arg("brick_blocks"), nb::arg("entries"), nb::arg("dir"), nb::arg("up_axis") = nb::none(),
+      "Writes DIR/bricks.toml from the bricks' entries (any order).");
+  m.def(
+      "_write_terrain_outputs",
+      [](const Scene& scene, const std::filesystem::path& dir, std::optional<std::string> up_axis) {
+        std::vector<std::string> files;
+        nb::gil_scoped_release release;
+        auto in = instances_of(scene);
+        const wg::io::UpAxis up = up_of(scene, up_axis);
+        for (const auto& inst : in->instances)
+          wg::scene::write_terrain_outputs(in->scene, inst, up, [&](const std::string& name) {
+            files.push_back(name);
+            return dir / name;
+          });
+        return files;
+      },
+      nb::arg("scene"), nb::arg("dir"), nb::arg("up_axis") = nb::none(), "The terrains' meshes and height maps into DIR; their names.");
+}
+
 }  // namespace
 
 void bind_scene(nb::module_& m) {
+  bind_bricks(m);
   nb::class_<Scene>(m, "Scene", "A parsed and validated scene (SCENE-FORMAT.md).")
       .def_static(
           "load", [](const std::filesystem::path& p) { return wg::scene::load_scene(p); }, nb::arg("path"),

@@ -23,6 +23,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// the file's UUID (header bytes 21–56) set from a 128-bit hash of everything else
+void stamp_content_uuid(const fs::path& file);
+
 // Writes the grids (Blosc, active masks) to a temporary beside `path`, lets `finish` touch it
 // up, then renames it over `path`.
 void write_grids(const fs::path& path, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta,
@@ -83,7 +86,8 @@ void write_vdb(const fs::path& path, const volume::BakedVolume& v, const VdbFile
   meta.insertMeta("worldgen:types", openvdb::StringMetadata(join(types, '\n')));
   for (const auto& [k, val] : info.extra) meta.insertMeta("worldgen:" + k, openvdb::StringMetadata(val));
   meta.insertMeta("worldgen:up_axis", openvdb::StringMetadata(info.up == UpAxis::Z ? "z" : "y"));
-  write_grids(path, grids, meta);
+  // the file's UUID from its content: the same volume gives the same bytes, on any machine
+  write_grids(path, grids, meta, stamp_content_uuid);
 }
 
 void write_nvdb(const fs::path& path, const volume::BakedVolume& v, UpAxis up) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -49,9 +50,49 @@ Vec3i int_vec3(TomlReader& r, std::string_view key, int lo, int hi) {
 
 }  // namespace
 
-Vec3i BrickManifest::brick_counts() const {
+Vec3i brick_counts(const volume::Lattice& lattice, int brick_blocks) {
   const Vec3i nb = volume::block_counts(lattice);
   return (nb + Vec3i(brick_blocks - 1)) / brick_blocks;
+}
+
+Vec3i BrickManifest::brick_counts() const { return scene::brick_counts(lattice, brick_blocks); }
+
+BrickResult write_brick(const BrickBaker& baker, size_t v, const Vec3i& index, int brick_blocks, const io::VdbFileInfo& info,
+                        bool nanovdb, const fs::path& dir, const Progress& progress) {
+  const VolumeInstance& inst = baker.instance(v);
+  const Vec3i nb = volume::block_counts(inst.lattice);
+  const volume::BlockRange r{index * brick_blocks, min((index + Vec3i(1)) * brick_blocks, nb)};
+  const auto brick = baker.bake(v, r, progress);
+  const volume::BakeStats& st = brick->stats();
+  BrickResult out;
+  out.memory_bytes = st.memory_bytes;
+  if (st.active_voxels == 0) return out;
+  out.occupying = brick->has_occupying();
+  const std::string stem = fmt::format("{}_{}_{}_{}", inst.desc->name, index.x, index.y, index.z);
+  io::VdbFileInfo bi = info;
+  bi.extra["brick"] = fmt::format("{},{},{}", index.x, index.y, index.z);
+  bi.extra["brick_blocks"] = fmt::format("{},{},{} .. {},{},{}", r.lo.x, r.lo.y, r.lo.z, r.hi.x, r.hi.y, r.hi.z);
+  io::write_vdb(dir / (stem + ".vdb"), *brick, bi);
+  if (nanovdb) io::write_nvdb(dir / (stem + ".nvdb"), *brick, info.up);
+  out.entry = BrickEntry{index, r, stem + ".vdb", st.active_voxels, st.leaf_nodes, uint64_t(fs::file_size(dir / (stem + ".vdb")))};
+  return out;
+}
+
+BrickManifest make_manifest(const VolumeInstance& inst, const io::VdbFileInfo& info, int brick_blocks, std::vector<BrickEntry> entries) {
+  BrickManifest m;
+  m.volume = inst.desc->name;
+  m.kind = inst.desc->kind;
+  m.up_axis.assign(1, info.up == io::UpAxis::Z ? 'z' : 'y');  // (a char: GCC 12 warns falsely on assigning the literal)
+  m.lattice = inst.lattice;
+  m.brick_blocks = brick_blocks;
+  std::sort(entries.begin(), entries.end(),
+            [](const BrickEntry& a, const BrickEntry& b) { return std::tie(a.index.x, a.index.y, a.index.z) < std::tie(b.index.x, b.index.y, b.index.z); });
+  for (const BrickEntry& e : entries) {
+    m.active_voxels += e.active_voxels;
+    m.leaf_nodes += e.leaf_nodes;
+  }
+  m.bricks = std::move(entries);
+  return m;
 }
 
 std::string BrickManifest::to_toml() const {
@@ -218,6 +259,12 @@ std::unique_ptr<volume::BakedVolume> BrickBaker::bake(size_t v, const volume::Bl
   volume::BakeOptions opt{m_instances[v].desc->name, progress};
   opt.blocks = blocks;
   return volume::bake(*m_instances[v].field, m_instances[v].lattice, earlier, opt);
+}
+
+int BrickBaker::brick_blocks_for(size_t v, uint64_t budget) const {
+  int b = kBrickBlocks;
+  while (b > 4 && brick_bytes_bound(v, b) > budget / 2) b /= 2;
+  return b;
 }
 
 uint64_t BrickBaker::brick_bytes_bound(size_t v, int brick_blocks) const {

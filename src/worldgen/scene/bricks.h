@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <worldgen/core/progress.h>
+#include <worldgen/io/vdb_io.h>
 #include <worldgen/volume/volume.h>
 
 namespace wg::scene {
@@ -60,6 +61,26 @@ std::string describe_bricks(const std::filesystem::path& path);
 void read_bricks_dense(const std::filesystem::path& manifest, const Vec3i& lo, const Vec3i& dims, float* density, int32_t* type,
                        int32_t* material, uint64_t budget);
 
+/// @brief Bricks per axis of a lattice cut into bricks of `brick_blocks` blocks a side.
+Vec3i brick_counts(const volume::Lattice& lattice, int brick_blocks);
+
+class BrickBaker;
+
+/// @brief What write_brick() made of one brick.
+struct BrickResult {
+  std::optional<BrickEntry> entry;  ///< none where the brick holds no voxel (no file written)
+  bool occupying = false;           ///< whether any of its voxels occupy (solid or liquid)
+  uint64_t memory_bytes = 0;        ///< the baked brick's grids
+};
+
+/// @brief Bakes brick `index` of volume v and writes `dir/<name>_I_J_K.vdb` (and .nvdb): the
+/// same bytes whichever process or machine does it, given the earlier volumes' occupancy.
+BrickResult write_brick(const BrickBaker& baker, size_t v, const Vec3i& index, int brick_blocks, const io::VdbFileInfo& info,
+                        bool nanovdb, const std::filesystem::path& dir, const Progress& progress);
+
+/// @brief The manifest of volume `inst` from its bricks' entries (in any order: sorted x major).
+BrickManifest make_manifest(const VolumeInstance& inst, const io::VdbFileInfo& info, int brick_blocks, std::vector<BrickEntry> entries);
+
 /// @brief Bakes bricks of the volumes of one scene, in insertion order. A brick of volume v
 /// applies the insertion priority of every earlier volume that holds occupying voxels: the
 /// part of it the brick needs is baked again beside it (recursively), so no earlier volume
@@ -74,6 +95,10 @@ class BrickBaker {
   /// @brief Bytes one brick of `brick_blocks` blocks a side may take at most while baked
   /// and written (every block a leaf; the write's int32 grids; the earlier volumes' parts).
   uint64_t brick_bytes_bound(size_t v, int brick_blocks) const;
+  /// @brief The size of volume v's bricks: 32 blocks (256 voxels) a side, halved while one
+  /// brick's bound exceeds half of `budget`, 4 blocks at least.
+  int brick_blocks_for(size_t v, uint64_t budget) const;
+  const VolumeInstance& instance(size_t v) const { return m_instances[v]; }
 
  private:
   std::optional<volume::BlockRange> cover(size_t v, const volume::BlockRange& r, size_t u) const;

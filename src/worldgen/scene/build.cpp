@@ -133,7 +133,7 @@ std::string BuildReport::to_json() const {
   return s;
 }
 
-std::vector<VolumeInstance> instantiate(const Scene& scene, bool refuse_over_budget) {
+std::vector<VolumeInstance> instantiate(const Scene& scene, bool refuse_over_budget, bool estimate) {
   std::vector<VolumeInstance> out;
   for (const VolumeDesc* v : scene.insertion_order()) {
     if (v->kind == "air_mass") continue;  // the simulation's initial state, not a baked volume
@@ -150,7 +150,7 @@ std::vector<VolumeInstance> instantiate(const Scene& scene, bool refuse_over_bud
                                     "(a quarter of world.memory_budget_mib = {} MiB at most); use a larger voxel",
                                     scene.file.string(), v->key, v->voxel_size, inst.lattice.dims.x, inst.lattice.dims.y,
                                     inst.lattice.dims.z, classify_bytes / kMiB, scene.world.memory_budget_mib));
-    inst.estimate = volume::estimate_memory(*inst.field, inst.lattice);
+    if (estimate) inst.estimate = volume::estimate_memory(*inst.field, inst.lattice);
     out.push_back(std::move(inst));
   }
   if (refuse_over_budget) check_budget(scene, out);
@@ -210,13 +210,6 @@ void move_into_place(const fs::path& from, const fs::path& to) {
   fs::rename(from, to);
 }
 
-// Chooses the bricks' size: 32 blocks (256 voxels) a side, halved while one brick's bound
-// exceeds half of the budget, 4 blocks (32 voxels) at least.
-int brick_blocks_for(const BrickBaker& baker, size_t v, uint64_t budget) {
-  int b = kBrickBlocks;
-  while (b > 4 && baker.brick_bytes_bound(v, b) > budget / 2) b /= 2;
-  return b;
-}
 
 // Bakes volume v brick by brick (x major) into `dir`: a .vdb (and .nvdb) per brick holding
 // voxels, then bricks.toml. One brick is in memory at a time, with the parts of the earlier
@@ -225,40 +218,26 @@ void write_bricks(BrickBaker& baker, const VolumeInstance& inst, size_t v, const
                   const fs::path& dir, const Progress& progress, VolumeReport& rep) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(dir);
-  BrickManifest m;
-  m.volume = inst.desc->name;
-  m.kind = inst.desc->kind;
-  m.up_axis = info.up == io::UpAxis::Z ? "z" : "y";
-  m.lattice = inst.lattice;
-  m.brick_blocks = brick_blocks_for(baker, v, budget);
-  const Vec3i counts = m.brick_counts(), nb = volume::block_counts(inst.lattice);
+  const int brick_blocks = baker.brick_blocks_for(v, budget);
+  const Vec3i counts = brick_counts(inst.lattice, brick_blocks);
   const double total = double(counts.x) * double(counts.y) * double(counts.z);
-  const std::string stage = "bake " + m.volume + " (bricks)";
+  const std::string stage = "bake " + inst.desc->name + " (bricks)";
+  std::vector<BrickEntry> entries;
   bool occupying = false;
   double done = 0.0;
   for (int bx = 0; bx < counts.x; ++bx)
     for (int by = 0; by < counts.y; ++by)
       for (int bz = 0; bz < counts.z; ++bz, done += 1.0) {
-        const Vec3i idx(bx, by, bz);
-        const volume::BlockRange r{idx * m.brick_blocks, min((idx + Vec3i(1)) * m.brick_blocks, nb)};
         const Progress p{[&](std::string_view, double f) { progress(stage, (done + f) / total); }, progress.cancelled};
-        const auto brick = baker.bake(v, r, p);
-        const volume::BakeStats& st = brick->stats();
-        if (st.active_voxels == 0) continue;
-        occupying = occupying || brick->has_occupying();
-        const std::string stem = fmt::format("{}_{}_{}_{}", m.volume, bx, by, bz);
-        io::VdbFileInfo bi = info;
-        bi.extra["brick"] = fmt::format("{},{},{}", bx, by, bz);
-        bi.extra["brick_blocks"] = fmt::format("{},{},{} .. {},{},{}", r.lo.x, r.lo.y, r.lo.z, r.hi.x, r.hi.y, r.hi.z);
-        io::write_vdb(dir / (stem + ".vdb"), *brick, bi);
-        if (nanovdb) io::write_nvdb(dir / (stem + ".nvdb"), *brick, info.up);
-        m.bricks.push_back({idx, r, stem + ".vdb", st.active_voxels, st.leaf_nodes, uint64_t(fs::file_size(dir / (stem + ".vdb")))});
-        m.active_voxels += st.active_voxels;
-        m.leaf_nodes += st.leaf_nodes;
-        rep.memory_bytes = std::max(rep.memory_bytes, st.memory_bytes);
+        const BrickResult r = write_brick(baker, v, {bx, by, bz}, brick_blocks, info, nanovdb, dir, p);
+        if (!r.entry) continue;
+        occupying = occupying || r.occupying;
+        rep.memory_bytes = std::max(rep.memory_bytes, r.memory_bytes);
+        entries.push_back(*r.entry);
       }
   progress(stage, 1.0);
   baker.finished(v, occupying);
+  const BrickManifest m = make_manifest(inst, info, brick_blocks, std::move(entries));
   write_file_atomic(dir / "bricks.toml", m.to_toml());
   rep.active_voxels = m.active_voxels;
   rep.leaf_nodes = m.leaf_nodes;
@@ -267,6 +246,46 @@ void write_bricks(BrickBaker& baker, const VolumeInstance& inst, size_t v, const
 }
 
 }  // namespace
+
+void write_terrain_outputs(const Scene& scene, const VolumeInstance& inst, io::UpAxis up,
+                           const std::function<fs::path(const std::string&)>& stage) {
+  if (!inst.terrain) return;
+  const auto& v = *inst.desc;
+  const auto& td = std::get<TerrainDesc>(v.params);
+  const double texel = std::min(inst.terrain->texel_size_x(), inst.terrain->texel_size_z());
+  const double spacing = td.mesh_spacing > 0 ? td.mesh_spacing : std::max(v.voxel_size, texel);
+  if (!td.mesh_formats.empty()) {
+    const model::TriangleMesh mesh = inst.terrain->mesh(spacing);
+    io::MeshExport ex;
+    ex.up = up;
+    ex.name = v.name;
+    ex.colors = surface_colors(scene, *inst.terrain, mesh);
+    for (const auto& f : td.mesh_formats) io::write_mesh(stage(v.name + "." + f), mesh, ex);
+  }
+  if (!td.heightmap_formats.empty()) {
+    const auto& l = inst.lattice;
+    const std::vector<float> h = inst.terrain->sample_heights(l.dims.x, l.dims.z);
+    // GeoTIFFs carry the DEM's georeference (pixel (0, 0) at the lattice's min corner)
+    const auto geo = terrain_georeference(inst, l.origin, l.voxel);
+    for (const auto& f : td.heightmap_formats) {
+      if (f == "tif" || f == "tif16") {
+        const std::string name = v.name + (f == "tif" ? "_height.tif" : "_height16.tif");
+        if (geo) io::write_geotiff(stage(name), h, l.dims.x, l.dims.z, *geo, "worldgen terrain height, m", f == "tif" ? 32 : 16);
+        else io::write_heightmap(stage(name), h, l.dims.x, l.dims.z, "height", "m", f == "tif" ? 32 : 16);
+      } else {
+        io::write_heightmap(stage(v.name + "_height." + f), h, l.dims.x, l.dims.z);
+      }
+    }
+  }
+}
+
+io::VdbFileInfo volume_file_info(const Scene& scene, const VolumeDesc& v, io::UpAxis up) {
+  io::VdbFileInfo info;
+  info.materials = scene.material_names();
+  info.up = up;
+  info.extra = {{"kind", v.kind}, {"seed", std::to_string(v.seed)}, {"version", "0.1.0"}, {"voxel_size", fmt::format("{}", v.voxel_size)}};
+  return info;
+}
 
 BuildReport build(const Scene& scene, const BuildOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -304,9 +323,7 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
   adopt_temporary_folder(staging);  // before it exists: a kill -9 from here on leaves nothing
   fs::create_directories(staging);
 
-  io::VdbFileInfo info;
-  info.materials = scene.material_names();
-  info.up = io::parse_up_axis(options.up_axis.value_or(scene.exports.up_axis));
+  const io::UpAxis up = io::parse_up_axis(options.up_axis.value_or(scene.exports.up_axis));
   const bool nanovdb = options.nanovdb.value_or(scene.exports.nanovdb);
   std::vector<std::pair<fs::path, fs::path>> moves;
   std::vector<fs::path> stale;  // the other form of a volume written now (bricks or one file)
@@ -320,8 +337,7 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
       rep.files.push_back((out / name).string());
       return staging / name;
     };
-    info.extra = {{"kind", v.kind}, {"seed", std::to_string(v.seed)}, {"version", "0.1.0"},
-                  {"voxel_size", fmt::format("{}", v.voxel_size)}};
+    const io::VdbFileInfo info = volume_file_info(scene, v, up);
     if (!bricked) {
       io::write_vdb(stage(v.name + ".vdb"), *world.volumes[i], info);
       if (nanovdb) io::write_nvdb(stage(v.name + ".nvdb"), *world.volumes[i], info.up);
@@ -332,34 +348,7 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
       stale.push_back(out / (v.name + ".vdb"));
       stale.push_back(out / (v.name + ".nvdb"));
     }
-    if (inst.terrain) {
-      const auto& td = std::get<TerrainDesc>(v.params);
-      const double texel = std::min(inst.terrain->texel_size_x(), inst.terrain->texel_size_z());
-      const double spacing = td.mesh_spacing > 0 ? td.mesh_spacing : std::max(v.voxel_size, texel);
-      if (!td.mesh_formats.empty()) {
-        const model::TriangleMesh mesh = inst.terrain->mesh(spacing);
-        io::MeshExport ex;
-        ex.up = info.up;
-        ex.name = v.name;
-        ex.colors = surface_colors(scene, *inst.terrain, mesh);
-        for (const auto& f : td.mesh_formats) io::write_mesh(stage(v.name + "." + f), mesh, ex);
-      }
-      if (!td.heightmap_formats.empty()) {
-        const auto& l = inst.lattice;
-        const std::vector<float> h = inst.terrain->sample_heights(l.dims.x, l.dims.z);
-        // GeoTIFFs carry the DEM's georeference (pixel (0, 0) at the lattice's min corner)
-        const auto geo = terrain_georeference(inst, l.origin, l.voxel);
-        for (const auto& f : td.heightmap_formats) {
-          if (f == "tif" || f == "tif16") {
-            const std::string name = v.name + (f == "tif" ? "_height.tif" : "_height16.tif");
-            if (geo) io::write_geotiff(stage(name), h, l.dims.x, l.dims.z, *geo, "worldgen terrain height, m", f == "tif" ? 32 : 16);
-            else io::write_heightmap(stage(name), h, l.dims.x, l.dims.z, "height", "m", f == "tif" ? 32 : 16);
-          } else {
-            io::write_heightmap(stage(v.name + "_height." + f), h, l.dims.x, l.dims.z);
-          }
-        }
-      }
-    }
+    write_terrain_outputs(scene, inst, up, stage);
     if (options.log)
       options.log(fmt::format("{:<16} {:>12} active voxels {:>9.1f} MiB {:>7.2f} s{}", v.name, rep.active_voxels,
                               double(rep.memory_bytes) / kMiB, rep.seconds,

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <worldgen/core/progress.h>
+#include <worldgen/io/vdb_io.h>
 #include <worldgen/scene/scene.h>
 #include <worldgen/volume/volume.h>
 
@@ -51,7 +52,8 @@ struct World {
 /// @brief Loads inputs and makes every volume's field and lattice; estimates memory and, if
 /// `refuse_over_budget`, throws BudgetError (naming each volume's share and what would fit)
 /// above `world.memory_budget_mib`.
-std::vector<VolumeInstance> instantiate(const Scene& scene, bool refuse_over_budget = true);
+/// `estimate` false skips the estimate (it classifies every block of every volume).
+std::vector<VolumeInstance> instantiate(const Scene& scene, bool refuse_over_budget = true, bool estimate = true);
 
 /// @brief Throws instantiate()'s BudgetError where the instances' estimate exceeds the budget.
 void check_budget(const Scene& scene, const std::vector<VolumeInstance>& instances);
@@ -74,5 +76,14 @@ struct BuildOptions {
 
 /// @brief `worldgen build`: bake and write every output; on any error nothing is left behind.
 BuildReport build(const Scene& scene, const BuildOptions& options);
+
+/// @brief A terrain instance's meshes and height maps (what its [volume.output] asks for),
+/// each written where `stage(file name)` says; nothing for other volumes.
+void write_terrain_outputs(const Scene& scene, const VolumeInstance& inst, io::UpAxis up,
+                           const std::function<std::filesystem::path(const std::string&)>& stage);
+
+/// @brief The file metadata of volume `v`'s .vdb files: material names, kind, seed, version,
+/// voxel size, the up axis.
+io::VdbFileInfo volume_file_info(const Scene& scene, const VolumeDesc& v, io::UpAxis up);
 
 }  // namespace wg::scene
