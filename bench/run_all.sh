@@ -13,6 +13,11 @@ echo "== bake (items_per_second = lattice voxels/s)"
 ./build/bench/wg_bench_bake --benchmark_min_time=0.5 2>/dev/null | grep BM_
 echo "== default scene: worldgen build (wall seconds, peak resident memory)"
 bash bench/default_scene.sh
+echo "== the default scene refined: in memory, in bricks (x4: 4.6 G active voxels, ~4 min), on a Dask LocalCluster"
+python3 bench/scale_build.py --refine 1 2 --bricks never
+python3 bench/scale_build.py --refine 1 2 --bricks always
+python3 bench/scale_build.py --refine 4 --budget-mib 8000
+.venv/bin/python bench/dask_build.py
 echo "== weather model step (items_per_second = cell updates/s; s_per_sim_minute at a 5 s step)"
 ./build/bench/wg_bench_sim --benchmark_min_time=2 2>/dev/null | grep BM_
 echo "== worldgen simulate: the front scene at 500 m and at 250 m cells (the valley target)"

@@ -114,17 +114,21 @@ namespace {
 constexpr size_t kUuidOffset = 21, kUuidLength = 36;
 
 void stamp_content_uuid(const fs::path& file) {
-  std::string bytes;
-  {
-    std::ifstream in(file, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
-  if (bytes.size() < kUuidOffset + kUuidLength || bytes[kUuidOffset + 8] != '-')
+  // FNV-1a over everything but the UUID, twice with different bases: 128 bits; the file is
+  // read in pieces (a volume's file can be larger than what its grids took in memory)
+  std::ifstream in(file, std::ios::binary);
+  std::string head(kUuidOffset + kUuidLength, '\0');
+  if (!in.read(head.data(), std::streamsize(head.size())) || head[kUuidOffset + 8] != '-')
     throw std::runtime_error(fmt::format("{}: unexpected OpenVDB header", file.string()));
-  // FNV-1a over everything but the UUID, twice with different bases: 128 bits
-  const std::string_view all(bytes), head = all.substr(0, kUuidOffset), tail = all.substr(kUuidOffset + kUuidLength);
   uint64_t h[2];
-  for (int lane = 0; lane < 2; ++lane) h[lane] = hash_tag(tail, hash_tag(head, lane ? 0x84222325cbf29ce4ull : 0xcbf29ce484222325ull));
+  for (int lane = 0; lane < 2; ++lane) h[lane] = hash_tag(std::string_view(head).substr(0, kUuidOffset), lane ? 0x84222325cbf29ce4ull : 0xcbf29ce484222325ull);
+  std::string chunk(size_t(1) << 20, '\0');
+  while (in) {
+    in.read(chunk.data(), std::streamsize(chunk.size()));
+    const std::string_view got(chunk.data(), size_t(in.gcount()));
+    for (int lane = 0; lane < 2; ++lane) h[lane] = hash_tag(got, h[lane]);
+  }
+  in.close();
   const std::string hex = fmt::format("{:016x}{:016x}", h[0], h[1]);
   const std::string uuid = hex.substr(0, 8) + "-" + hex.substr(8, 4) + "-" + hex.substr(12, 4) + "-" + hex.substr(16, 4) + "-" + hex.substr(20, 12);
   std::fstream io(file, std::ios::binary | std::ios::in | std::ios::out);
