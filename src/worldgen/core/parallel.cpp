@@ -4,13 +4,14 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
-#ifdef WG_PARALLEL_STD_THREADS
 #include <algorithm>
 #include <atomic>
 #include <exception>
 #include <mutex>
 #include <thread>
 #include <vector>
+
+#ifdef WG_PARALLEL_STD_THREADS
 #endif
 
 namespace wg {
@@ -83,5 +84,28 @@ void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_
 }
 
 #endif
+
+void parallel_tasks(size_t n, size_t workers, const std::function<void(size_t)>& task) {
+  workers = std::clamp<size_t>(workers, 1, std::max<size_t>(n, 1));
+  std::atomic<size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto work = [&] {
+    for (size_t i = next++; i < n; i = next++) {
+      try {
+        task(i);
+      } catch (...) {
+        std::lock_guard lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = n;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < workers; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
 
 }  // namespace wg

@@ -28,4 +28,9 @@ int thread_count();
 /// @brief Calls `body(begin, end)` over [0, n) in chunks of `grain`, in parallel.
 void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_t)>& body);
 
+/// @brief Calls `task(i)` for i in [0, n) on at most `workers` threads at once (each may run
+/// parallel_for inside), for few large tasks whose number in flight bounds memory; the first
+/// exception is rethrown once every running task has returned, and no task starts after it.
+void parallel_tasks(size_t n, size_t workers, const std::function<void(size_t)>& task);
+
 }  // namespace wg

@@ -229,6 +229,8 @@ BrickBaker::BrickBaker(const std::vector<VolumeInstance>& instances) : m_instanc
 
 void BrickBaker::finished(size_t v, bool occupying) { m_occupying[v] = occupying ? 1 : 0; }
 
+const VolumeInstance& BrickBaker::instance(size_t v) const { return m_instances[v]; }
+
 std::optional<volume::BlockRange> BrickBaker::cover(size_t v, const volume::BlockRange& r, size_t u) const {
   const volume::Lattice& lv = m_instances[v].lattice;
   const volume::Lattice& lu = m_instances[u].lattice;

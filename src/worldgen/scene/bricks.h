@@ -98,7 +98,7 @@ class BrickBaker {
   /// @brief The size of volume v's bricks: 32 blocks (256 voxels) a side, halved while one
   /// brick's bound exceeds half of `budget`, 4 blocks at least.
   int brick_blocks_for(size_t v, uint64_t budget) const;
-  const VolumeInstance& instance(size_t v) const { return m_instances[v]; }
+  const VolumeInstance& instance(size_t v) const;
 
  private:
   std::optional<volume::BlockRange> cover(size_t v, const volume::BlockRange& r, size_t u) const;

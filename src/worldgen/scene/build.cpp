@@ -1,6 +1,7 @@
 #include <worldgen/scene/build.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cerrno>
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
 #include <worldgen/core/json.h>
+#include <worldgen/core/parallel.h>
 #include <worldgen/io/heightmap_io.h>
 #include <worldgen/io/mesh_io.h>
 #include <worldgen/io/vdb_io.h>
@@ -220,21 +222,29 @@ void write_bricks(BrickBaker& baker, const VolumeInstance& inst, size_t v, const
   fs::create_directories(dir);
   const int brick_blocks = baker.brick_blocks_for(v, budget);
   const Vec3i counts = brick_counts(inst.lattice, brick_blocks);
-  const double total = double(counts.x) * double(counts.y) * double(counts.z);
   const std::string stage = "bake " + inst.desc->name + " (bricks)";
-  std::vector<BrickEntry> entries;
-  bool occupying = false;
-  double done = 0.0;
+  std::vector<Vec3i> order;  // x major
   for (int bx = 0; bx < counts.x; ++bx)
     for (int by = 0; by < counts.y; ++by)
-      for (int bz = 0; bz < counts.z; ++bz, done += 1.0) {
-        const Progress p{[&](std::string_view, double f) { progress(stage, (done + f) / total); }, progress.cancelled};
-        const BrickResult r = write_brick(baker, v, {bx, by, bz}, brick_blocks, info, nanovdb, dir, p);
-        if (!r.entry) continue;
-        occupying = occupying || r.occupying;
-        rep.memory_bytes = std::max(rep.memory_bytes, r.memory_bytes);
-        entries.push_back(*r.entry);
-      }
+      for (int bz = 0; bz < counts.z; ++bz) order.emplace_back(bx, by, bz);
+  // two bricks in flight where two fit the budget: one brick's write (serial) overlaps the
+  // other's bake (each bake is parallel); each brick is the same bytes either way
+  const size_t in_flight = thread_count() >= 2 && 2 * baker.brick_bytes_bound(v, brick_blocks) <= budget ? 2 : 1;
+  std::vector<BrickResult> results(order.size());
+  std::atomic<size_t> finished{0};
+  progress(stage, 0.0);
+  parallel_tasks(order.size(), in_flight, [&](size_t i) {
+    results[i] = write_brick(baker, v, order[i], brick_blocks, info, nanovdb, dir, {{}, progress.cancelled});
+    progress(stage, double(++finished) / double(order.size()));
+  });
+  std::vector<BrickEntry> entries;
+  bool occupying = false;
+  for (const BrickResult& r : results) {
+    if (!r.entry) continue;
+    occupying = occupying || r.occupying;
+    rep.memory_bytes = std::max(rep.memory_bytes, r.memory_bytes);
+    entries.push_back(*r.entry);
+  }
   progress(stage, 1.0);
   baker.finished(v, occupying);
   const BrickManifest m = make_manifest(inst, info, brick_blocks, std::move(entries));

@@ -15,7 +15,6 @@
 
 #include <fmt/format.h>
 #include <openvdb/tools/Prune.h>
-#include <openvdb/tree/NodeManager.h>
 
 #include <worldgen/core/error.h>
 #include <worldgen/core/parallel.h>
@@ -423,25 +422,32 @@ void BakedVolume::for_each_active(const std::function<void(const Vec3i&, const m
   }
 }
 
-namespace {
-// replaces every value (leaf voxels, tiles, the root's tiles) v by lut[v]
-struct ApplyClassTable {
-  const int32_t* lut;
-  template <typename NodeT>
-  void operator()(NodeT& node) const {
-    for (auto it = node.beginValueAll(); it; ++it) it.setValue(lut[size_t(*it)]);
-  }
-};
-}  // namespace
-
 openvdb::Int32Grid::Ptr expand(const Grids& g, ClassField field) {
   std::vector<int32_t> lut(g.classes.size());
   for (size_t c = 0; c < lut.size(); ++c) lut[c] = field == ClassField::Type ? g.classes[c].type : g.classes[c].material;
-  // the code tree's topology with its codes as int32, then each code replaced by its field
-  auto tree = std::make_shared<openvdb::Int32Tree>(g.code->tree());
-  openvdb::tree::NodeManager<openvdb::Int32Tree> nodes(*tree);
-  nodes.foreachTopDown(ApplyClassTable{lut.data()});
-  openvdb::tools::prune(*tree, 0);
+  // the code tree's leaves as int32 leaves of their fields (in parallel: our loop), then its
+  // tiles above the leaves, in order (OpenVDB's converting copy would run on oneTBB)
+  using IntLeaf = openvdb::Int32Tree::LeafNodeType;
+  std::vector<const CodeTree::LeafNodeType*> src;
+  g.code->tree().getNodes(src);
+  std::vector<std::unique_ptr<IntLeaf>> made(src.size());
+  parallel_for(src.size(), 64, [&](size_t b, size_t e) {
+    for (size_t n = b; n < e; ++n) {
+      auto leaf = std::make_unique<IntLeaf>(src[n]->origin(), 0, false);
+      leaf->setValueMask(src[n]->getValueMask());
+      int32_t* v = leaf->buffer().data();
+      const int16_t* c = src[n]->buffer().data();
+      for (int i = 0; i < kBlockVoxels; ++i) v[i] = lut[size_t(c[i])];
+      made[n] = std::move(leaf);
+    }
+  });
+  auto tree = std::make_shared<openvdb::Int32Tree>(0);
+  for (auto& leaf : made) tree->addLeaf(leaf.release());
+  auto it = g.code->tree().cbeginValueAll();
+  it.setMaxDepth(CodeTree::ValueAllCIter::LEAF_DEPTH - 1);  // tiles only
+  for (; it; ++it)
+    if (it.isValueOn() || *it != 0) tree->addTile(it.getLevel(), it.getCoord(), lut[size_t(*it)], it.isValueOn());
+  openvdb::tools::prune(*tree, 0, false);
   auto out = openvdb::Int32Grid::create(tree);
   out->setTransform(g.code->transform().copy());
   return out;
