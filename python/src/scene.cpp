@@ -3,6 +3,7 @@
 // dense numpy crops of every volume's grids and their world bounds.
 #include "common.h"
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -105,6 +106,36 @@ struct PyWorld {
   std::shared_ptr<const Scene> scene;
   std::shared_ptr<wg::scene::World> world;
 };
+
+// A dense crop [a, b) (index space) as World.dense and read_dense return it: the box and its
+// 12 bytes a voxel checked against `budget_mib` (named `budget_key` in the message), then
+// fill(dims, density, type, material) with the interpreter released; numpy arrays in numpy's
+// [z][y][x] order (x fastest), as OpenVDB's copyToArray gives for a (z, y, x) array.
+nb::dict dense_crop(const char* verb, const std::string& what, const wg::Vec3i& a, const wg::Vec3i& b, uint64_t budget_mib,
+                    const char* budget_key, const std::function<void(const wg::Vec3i&, float*, int32_t*, int32_t*)>& fill) {
+  if (!(b.x > a.x && b.y > a.y && b.z > a.z))
+    throw nb::value_error(
+        fmt::format("{}: hi must exceed lo on every axis, got lo ({}, {}, {}), hi ({}, {}, {})", verb, a.x, a.y, a.z, b.x, b.y, b.z).c_str());
+  const wg::Vec3i d = b - a;
+  const uint64_t cells = uint64_t(d.x) * uint64_t(d.y) * uint64_t(d.z);
+  if (cells * 12 > budget_mib * 1024 * 1024)
+    throw wg::BudgetError(fmt::format("{} {}: a {} × {} × {} crop needs {:.0f} MiB, above {} ({} MiB)", verb, what, d.x, d.y, d.z,
+                                      double(cells * 12) / 1048576.0, budget_key, budget_mib));
+  std::vector<float> dens(cells);
+  std::vector<int32_t> type(cells), mat(cells);
+  {
+    nb::gil_scoped_release release;
+    fill(d, dens.data(), type.data(), mat.data());
+  }
+  const std::vector<size_t> shape = {size_t(d.z), size_t(d.y), size_t(d.x)};
+  nb::dict out;
+  out["density"] = to_numpy(std::move(dens), shape);
+  out["type"] = to_numpy(std::move(type), shape);
+  out["material"] = to_numpy(std::move(mat), shape);
+  out["index_min"] = a;
+  out["index_max"] = b;
+  return out;
+}
 
 const wg::volume::BakedVolume& volume_named(const PyWorld& w, const std::string& name) {
   for (const auto& v : w.world->volumes)
@@ -216,6 +247,10 @@ void bind_bricks(nb::module_& m) {
       nb::arg("scene"), nb::arg("volume"), nb::arg("brick_blocks"), nb::arg("entries"), nb::arg("dir"), nb::arg("up_axis") = nb::none(),
       "Writes DIR/bricks.toml from the bricks' entries (any order).");
   m.def(
+      "_move_staged_into",
+      [](const std::filesystem::path& staging, const std::filesystem::path& out) { wg::scene::move_staged_into(staging, out); },
+      nb::arg("staging"), nb::arg("out"), "Moves a staging folder's outputs into OUT as `worldgen build` does.");
+  m.def(
       "_write_terrain_outputs",
       [](const Scene& scene, const std::filesystem::path& dir, std::optional<std::string> up_axis) {
         std::vector<std::string> files;
@@ -310,29 +345,8 @@ void bind_scene(nb::module_& m) {
             const auto& v = volume_named(w, name);
             const wg::volume::Lattice& L = v.lattice();
             const wg::Vec3i a = lo.value_or(wg::Vec3i(0)), b = hi.value_or(L.dims);
-            if (!(b.x > a.x && b.y > a.y && b.z > a.z))
-              throw nb::value_error(fmt::format("dense: hi must exceed lo on every axis, got lo ({}, {}, {}), hi ({}, {}, {})", a.x, a.y, a.z,
-                                                b.x, b.y, b.z).c_str());
-            const wg::Vec3i d = b - a;
-            const uint64_t cells = uint64_t(d.x) * uint64_t(d.y) * uint64_t(d.z);
-            const uint64_t budget = w.scene->world.memory_budget_mib * 1024 * 1024;
-            if (cells * 12 > budget)
-              throw wg::BudgetError(fmt::format("dense {}: a {} × {} × {} crop needs {:.0f} MiB, above world.memory_budget_mib ({} MiB)", name,
-                                                d.x, d.y, d.z, double(cells * 12) / 1048576.0, w.scene->world.memory_budget_mib));
-            std::vector<float> dens(cells);
-            std::vector<int32_t> type(cells), mat(cells);
-            {
-              nb::gil_scoped_release release;
-              v.dense(a, d, dens.data(), type.data(), mat.data());
-            }
-            // numpy's [z][y][x] order (x fastest), as OpenVDB's copyToArray gives for a (z, y, x) array
-            const std::vector<size_t> shape = {size_t(d.z), size_t(d.y), size_t(d.x)};
-            nb::dict out;
-            out["density"] = to_numpy(std::move(dens), shape);
-            out["type"] = to_numpy(std::move(type), shape);
-            out["material"] = to_numpy(std::move(mat), shape);
-            out["index_min"] = a;
-            out["index_max"] = b;
+            nb::dict out = dense_crop("dense", name, a, b, w.scene->world.memory_budget_mib, "world.memory_budget_mib",
+                                      [&](const wg::Vec3i& d, float* dens, int32_t* type, int32_t* mat) { v.dense(a, d, dens, type, mat); });
             out["bounds"] = wg::Box3d{L.origin + wg::Vec3d(a) * L.voxel, L.origin + wg::Vec3d(b) * L.voxel};
             out["voxel_size"] = L.voxel;
             return out;
@@ -362,28 +376,11 @@ void bind_scene(nb::module_& m) {
           }
         }
         a = lo.value_or(a), b = hi.value_or(b);
-        if (!(b.x > a.x && b.y > a.y && b.z > a.z))
-          throw nb::value_error(fmt::format("read_dense: hi must exceed lo on every axis, got lo ({}, {}, {}), hi ({}, {}, {})", a.x, a.y, a.z,
-                                            b.x, b.y, b.z).c_str());
-        const wg::Vec3i d = b - a;
-        const uint64_t cells = uint64_t(d.x) * uint64_t(d.y) * uint64_t(d.z);
-        if (cells * 12 > budget)
-          throw wg::BudgetError(fmt::format("read_dense {}: a {} × {} × {} crop needs {:.0f} MiB, above budget_mib ({} MiB)", path.string(),
-                                            d.x, d.y, d.z, double(cells * 12) / 1048576.0, budget_mib));
-        std::vector<float> dens(cells);
-        std::vector<int32_t> type(cells), mat(cells);
-        {
-          nb::gil_scoped_release release;
-          if (bricked) wg::scene::read_bricks_dense(path, a, d, dens.data(), type.data(), mat.data(), budget);
-          else file->dense(a, d, a, d, dens.data(), type.data(), mat.data());
-        }
-        const std::vector<size_t> shape = {size_t(d.z), size_t(d.y), size_t(d.x)};
-        nb::dict out;
-        out["density"] = to_numpy(std::move(dens), shape);
-        out["type"] = to_numpy(std::move(type), shape);
-        out["material"] = to_numpy(std::move(mat), shape);
-        out["index_min"] = a;
-        out["index_max"] = b;
+        nb::dict out = dense_crop("read_dense", path.string(), a, b, budget_mib, "budget_mib",
+                                  [&](const wg::Vec3i& d, float* dens, int32_t* type, int32_t* mat) {
+                                    if (bricked) wg::scene::read_bricks_dense(path, a, d, dens, type, mat, budget);
+                                    else file->dense(a, d, a, d, dens, type, mat);
+                                  });
         out["voxel_size"] = voxel;
         if (manifest) out["bounds"] = wg::Box3d{manifest->lattice.origin + wg::Vec3d(a) * voxel, manifest->lattice.origin + wg::Vec3d(b) * voxel};
         return out;

@@ -39,24 +39,6 @@ def _bake_brick(text, file, volume, index, brick_blocks, occupying, folder, up_a
     return _worldgen._write_brick(scene, volume, tuple(index), brick_blocks, list(occupying), folder, up_axis, nanovdb)
 
 
-def _move_into_place(staging: pathlib.Path, out: pathlib.Path) -> None:
-    for item in sorted(staging.iterdir()):
-        target = out / item.name
-        if item.is_dir() and target.is_dir():
-            # exchange the folders (the old one is removed with the staging folder)
-            old = staging / f".old-{item.name}"
-            target.rename(old)
-            item.rename(target)
-        else:
-            if target.is_dir():
-                shutil.rmtree(target)
-            item.replace(target)
-        # the other form of the volume (its single file, or its brick folder) goes
-        if item.is_dir():
-            for stale in (out / f"{item.name}.vdb", out / f"{item.name}.nvdb"):
-                stale.unlink(missing_ok=True)
-
-
 def build(scene: Scene, out_dir, client, *, up_axis: str | None = None, nanovdb: bool | None = None, retries: int = 2,
           progress=None, log=print) -> dict:
     """Bakes and writes every volume of `scene` brick by brick on `client`'s cluster into
@@ -107,7 +89,7 @@ def build(scene: Scene, out_dir, client, *, up_axis: str | None = None, nanovdb:
                 r = report["volumes"][-1]
                 log(f"{name:<16} {r['active_voxels']:>12} active voxels in {r['bricks']} bricks {r['seconds']:>7.2f} s")
         _worldgen._write_terrain_outputs(scene, staging, up_axis)
-        _move_into_place(staging, out)
+        _worldgen._move_staged_into(staging, out)  # as `worldgen build` does
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     report["seconds"] = time.monotonic() - t0

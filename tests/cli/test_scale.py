@@ -9,24 +9,14 @@ import pytest
 
 from conftest import ROOT, WORLDGEN
 
+sys.path.insert(0, str(ROOT / "bench"))
+from scale_build import scene_copy  # noqa: E402  (the default scene refined, as the benchmark builds it)
+
 BUDGET_MIB = 8000
 
 
 def quarter_scene(tmp_path):
-    lines = []
-    for line in (ROOT / "scenes" / "default.toml").read_text().splitlines():
-        key = line.split("=")[0].strip()
-        if key == "heightmap":
-            path = line.split("=", 1)[1].split("#")[0].strip().strip('"')
-            line = f'heightmap = "{(ROOT / "scenes" / path).resolve()}"'
-        elif key == "voxel_size":
-            line = f"voxel_size = {float(line.split('=', 1)[1].split('#')[0]) / 4!r}"
-        elif key == "memory_budget_mib":
-            line = f"memory_budget_mib = {BUDGET_MIB}"
-        lines.append(line)
-    scene = tmp_path / "quarter.toml"
-    scene.write_text("\n".join(lines) + "\n")
-    return scene
+    return scene_copy(tmp_path, 4, BUDGET_MIB)
 
 
 @pytest.mark.slow

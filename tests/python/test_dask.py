@@ -5,6 +5,7 @@ import os
 import pathlib
 import signal
 import subprocess
+import sys
 import threading
 
 import pytest
@@ -16,22 +17,13 @@ distributed = pytest.importorskip("distributed")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 WORLDGEN = pathlib.Path(os.environ.get("WORLDGEN", ROOT / "build" / "apps" / "cli" / "worldgen")).resolve()
+sys.path.insert(0, str(ROOT / "bench"))
+from scale_build import scene_copy  # noqa: E402  (the default scene refined, as the benchmark builds it)
 
 
 def scene_at(tmp_path, refine):
-    """The default scene with every voxel_size divided by `refine`."""
-    lines = []
-    for line in (ROOT / "scenes" / "default.toml").read_text().splitlines():
-        key = line.split("=")[0].strip()
-        if key == "heightmap":
-            path = line.split("=", 1)[1].split("#")[0].strip().strip('"')
-            line = f'heightmap = "{(ROOT / "scenes" / path).resolve()}"'
-        elif key == "voxel_size":
-            line = f"voxel_size = {float(line.split('=', 1)[1].split('#')[0]) / refine!r}"
-        lines.append(line)
-    path = tmp_path / f"default_x{refine}.toml"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    """The default scene with every voxel_size divided by `refine` (its own 4096 MiB budget)."""
+    return scene_copy(tmp_path, refine, 4096)
 
 
 def same_tree(a: pathlib.Path, b: pathlib.Path):
@@ -91,11 +83,11 @@ def test_half_voxel_build_survives_a_killed_worker(tmp_path, cluster):
 def test_command_line_form(tmp_path):
     scene = tmp_path / "puff.toml"
     scene.write_text((ROOT / "scenes" / "cumulus_study.toml").read_text())
-    proc = subprocess.run([str(pathlib.Path(os.sys.executable).parent / "worldgen-dask"), "build", str(scene), "--out", str(tmp_path / "out"),
+    proc = subprocess.run([str(pathlib.Path(sys.executable).parent / "worldgen-dask"), "build", str(scene), "--out", str(tmp_path / "out"),
                            "--workers", "2"], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "Dask dashboard at http" in proc.stdout and "built 1 volumes" in proc.stdout
     assert (tmp_path / "out" / "puff" / "bricks.toml").exists()
-    bad = subprocess.run([str(pathlib.Path(os.sys.executable).parent / "worldgen-dask"), "build", str(tmp_path / "missing.toml"), "--out",
+    bad = subprocess.run([str(pathlib.Path(sys.executable).parent / "worldgen-dask"), "build", str(tmp_path / "missing.toml"), "--out",
                           str(tmp_path / "x")], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "missing.toml" in bad.stdout

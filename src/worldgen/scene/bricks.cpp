@@ -24,17 +24,11 @@ namespace {
 constexpr uint64_t kMaxManifestBytes = uint64_t(64) << 20;  // 64 MiB: about a million bricks
 constexpr int kMaxBricksPerAxis = 1 << 20;
 
+// a TOML basic string ("…"), escaped by toml++
 std::string toml_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      out += fmt::format("\\u{:04x}", int(c));
-      continue;
-    }
-    out += c;
-  }
-  return out + "\"";
+  std::ostringstream os;
+  os << toml::toml_formatter(toml::value<std::string>(s), toml::format_flags::allow_unicode_strings);
+  return os.str();
 }
 
 std::string vec(const Vec3i& v) { return fmt::format("[{}, {}, {}]", v.x, v.y, v.z); }

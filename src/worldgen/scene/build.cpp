@@ -214,8 +214,8 @@ void move_into_place(const fs::path& from, const fs::path& to) {
 
 
 // Bakes volume v brick by brick (x major) into `dir`: a .vdb (and .nvdb) per brick holding
-// voxels, then bricks.toml. One brick is in memory at a time, with the parts of the earlier
-// volumes its priority test reads.
+// voxels, then bricks.toml. One or two bricks are in memory at a time, each with the parts of
+// the earlier volumes its priority test reads.
 void write_bricks(BrickBaker& baker, const VolumeInstance& inst, size_t v, const io::VdbFileInfo& info, bool nanovdb, uint64_t budget,
                   const fs::path& dir, const Progress& progress, VolumeReport& rep) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -256,6 +256,25 @@ void write_bricks(BrickBaker& baker, const VolumeInstance& inst, size_t v, const
 }
 
 }  // namespace
+
+void move_staged_into(const fs::path& staging, const fs::path& out) {
+  std::vector<fs::path> items;
+  for (const auto& e : fs::directory_iterator(staging)) items.push_back(e.path());
+  std::sort(items.begin(), items.end());
+  for (const fs::path& from : items) {
+    const std::string name = from.filename().string();
+    const bool bricks = fs::is_directory(from) && fs::exists(from / "bricks.toml");
+    move_into_place(from, out / name);
+    // a volume now written the other way: its old files go (a bricked folder by its manifest)
+    std::error_code ec;
+    if (bricks) {
+      fs::remove(out / (name + ".vdb"), ec);
+      fs::remove(out / (name + ".nvdb"), ec);
+    } else if (from.extension() == ".vdb" && fs::exists(out / from.stem() / "bricks.toml", ec)) {
+      fs::remove_all(out / from.stem(), ec);
+    }
+  }
+}
 
 void write_terrain_outputs(const Scene& scene, const VolumeInstance& inst, io::UpAxis up,
                            const std::function<fs::path(const std::string&)>& stage) {
@@ -335,15 +354,12 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
 
   const io::UpAxis up = io::parse_up_axis(options.up_axis.value_or(scene.exports.up_axis));
   const bool nanovdb = options.nanovdb.value_or(scene.exports.nanovdb);
-  std::vector<std::pair<fs::path, fs::path>> moves;
-  std::vector<fs::path> stale;  // the other form of a volume written now (bricks or one file)
   for (size_t i = 0; i < world.instances.size(); ++i) {
     const auto& inst = world.instances[i];
     const auto& v = *inst.desc;
     if (bricked) report.volumes.push_back({v.name, v.kind, {}, 0, 0, 0, inst.estimate.bytes, 0.0});
     auto& rep = report.volumes[i];
     const auto stage = [&](const std::string& name) {
-      moves.emplace_back(staging / name, out / name);
       rep.files.push_back((out / name).string());
       return staging / name;
     };
@@ -351,12 +367,9 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
     if (!bricked) {
       io::write_vdb(stage(v.name + ".vdb"), *world.volumes[i], info);
       if (nanovdb) io::write_nvdb(stage(v.name + ".nvdb"), *world.volumes[i], info.up);
-      stale.push_back(out / v.name / "bricks.toml");
     } else {
       write_bricks(baker, inst, i, info, nanovdb, budget, stage(v.name), options.progress, rep);
       rep.files.back() = (out / v.name / "bricks.toml").string();
-      stale.push_back(out / (v.name + ".vdb"));
-      stale.push_back(out / (v.name + ".nvdb"));
     }
     write_terrain_outputs(scene, inst, up, stage);
     if (options.log)
@@ -364,16 +377,7 @@ BuildReport build(const Scene& scene, const BuildOptions& options) {
                               double(rep.memory_bytes) / kMiB, rep.seconds,
                               bricked ? fmt::format(" in {} bricks (the largest's memory)", rep.bricks) : std::string()));
   }
-  for (const auto& [from, to] : moves) move_into_place(from, to);
-  // a volume now written the other way: its old files go (a bricked folder by its manifest)
-  for (const fs::path& f : stale) {
-    std::error_code ec;
-    if (f.filename() == "bricks.toml") {
-      if (fs::exists(f, ec)) fs::remove_all(f.parent_path(), ec);
-    } else {
-      fs::remove(f, ec);
-    }
-  }
+  move_staged_into(staging, out);
   cleanup.done = true;
   report.seconds = seconds_since(t0);
   return report;

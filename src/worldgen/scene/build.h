@@ -77,6 +77,11 @@ struct BuildOptions {
 /// @brief `worldgen build`: bake and write every output; on any error nothing is left behind.
 BuildReport build(const Scene& scene, const BuildOptions& options);
 
+/// @brief Moves every file and folder of `staging` into `out`: a file by rename, a folder by
+/// exchanging it with the one there (the old one is left in `staging`); a bricked volume's
+/// folder removes that volume's old `.vdb` / `.nvdb`, and a `.vdb` its old brick folder.
+void move_staged_into(const std::filesystem::path& staging, const std::filesystem::path& out);
+
 /// @brief A terrain instance's meshes and height maps (what its [volume.output] asks for),
 /// each written where `stage(file name)` says; nothing for other volumes.
 void write_terrain_outputs(const Scene& scene, const VolumeInstance& inst, io::UpAxis up,
