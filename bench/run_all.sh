@@ -18,6 +18,9 @@ python3 bench/scale_build.py --refine 1 2 --bricks never
 python3 bench/scale_build.py --refine 1 2 --bricks always
 python3 bench/scale_build.py --refine 4 --budget-mib 8000
 .venv/bin/python bench/dask_build.py
+echo "== tiled renders on a Dask LocalCluster against one process (the default scene, 640 x 360)"
+.venv/bin/python bench/dask_render.py --spp 16
+.venv/bin/python bench/dask_render.py --spp 64
 echo "== weather model step (items_per_second = cell updates/s; s_per_sim_minute at a 5 s step)"
 ./build/bench/wg_bench_sim --benchmark_min_time=2 2>/dev/null | grep BM_
 echo "== worldgen simulate: the front scene at 500 m and at 250 m cells (the valley target)"

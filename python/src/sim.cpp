@@ -33,6 +33,27 @@ void bind_sim(nb::module_& m) {
       "writing OUT_DIR/frame_NNNN.vdb, rain_NNNN.ply, frame_NNNN.json, precipitation maps and simulation.state. A later "
       "call with more frames resumes from the state: stepping frame by frame is a loop over `frames`. Returns the run's report.");
 
+  m.def(
+      "render_frame",
+      [](const wg::scene::Scene& scene, const std::filesystem::path& dir, int frame, std::optional<std::filesystem::path> image,
+         std::optional<int> width, std::optional<int> height, std::optional<int> spp, nb::object progress) {
+        wg::scene::RenderOptions o;
+        if (image) o.image = *image;
+        o.width = width;
+        o.height = height;
+        o.spp = spp;
+        const std::string json = run_hooked<std::string>(progress, [&](const wg::Progress& p) {
+          o.progress = p;
+          return wg::scene::render_simulation_frame(scene, dir, frame, o).to_json();
+        });
+        return nb::module_::import_("json").attr("loads")(json);
+      },
+      nb::arg("scene"), nb::arg("dir"), nb::arg("frame"), nb::kw_only(), nb::arg("image") = nb::none(), nb::arg("width") = nb::none(),
+      nb::arg("height") = nb::none(), nb::arg("spp") = nb::none(), nb::arg("progress") = nb::none(),
+      "Renders frame `frame` of the simulation in DIR from its files (frame_NNNN.vdb, rain_NNNN.ply) to `image` (default "
+      "DIR/frame_NNNN.png): the bytes `worldgen simulate --render` writes for that frame, with the same overrides. y-up "
+      "exports only. Returns the render report.");
+
   nb::module_ t = m.def_submodule("thermo", "SPEC §7a's thermodynamics and warm-rain microphysics at chosen states (SI units)");
   t.def("saturation_mixing_ratio", &wg::sim::saturation_mixing_ratio, nb::arg("T"), nb::arg("p"),
         "q_vs = (3.8 / p[hPa]) exp(17.27 (T − 273) / (T − 36)); T in K, p in Pa.");

@@ -26,9 +26,10 @@ from ._worldgen import (  # noqa: F401
     noise,
     read_dense,
     render,
+    render_frame,
     simulate,
     thermo,
 )
 
-__all__ = ["BudgetError", "Cancelled", "InputError", "Scene", "World", "bake", "build", "model", "noise", "read_dense", "render", "simulate", "thermo"]
+__all__ = ["BudgetError", "Cancelled", "InputError", "Scene", "World", "bake", "build", "model", "noise", "read_dense", "render", "render_frame", "simulate", "thermo"]
 __version__ = "0.1.0"

@@ -11,14 +11,24 @@
 #include <thread>
 #include <vector>
 
-#ifdef WG_PARALLEL_STD_THREADS
-#endif
-
 namespace wg {
 
 namespace {
 std::atomic<int> g_thread_limit{0};  // the innermost ThreadLimit's count, 0: none
-}
+
+#ifdef WG_PARALLEL_STD_THREADS
+// The ThreadSanitizer build also keeps oneTBB to one thread, the caller's (docs/decisions.md 58):
+// what still runs on TBB there is our dependencies' (OpenVDB's counts, statistics and pruning,
+// Embree's builds), and a worker of theirs reading a task body on the caller's stack is ordered
+// by libtbb, uninstrumented, so TSan reports the caller's next use of that stack as a race whose
+// other stack it cannot restore (and so no suppression can name). Never destroyed: it must
+// outlive every static that might still call into TBB at exit.
+const bool g_tbb_serial = [] {
+  new tbb::global_control(tbb::global_control::max_allowed_parallelism, 1);
+  return true;
+}();
+#endif
+}  // namespace
 
 struct ThreadLimit::Impl {
   std::unique_ptr<tbb::global_control> control;
@@ -37,7 +47,12 @@ ThreadLimit::~ThreadLimit() { g_thread_limit = m_impl->previous; }
 int thread_count() {
   const int limit = g_thread_limit.load();
   if (limit > 0) return limit;
+#ifdef WG_PARALLEL_STD_THREADS
+  (void)g_tbb_serial;
+  return int(std::max(2u, std::thread::hardware_concurrency()));  // what parallel_for below uses
+#else
   return int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+#endif
 }
 
 #ifndef WG_PARALLEL_STD_THREADS

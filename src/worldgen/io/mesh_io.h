@@ -40,6 +40,10 @@ void write_points_ply(const std::filesystem::path& path, const PointCloud& point
 /// negative indices). Throws InputError naming the file and the line or element on bad data.
 TriangleMesh read_mesh(const std::filesystem::path& path);
 
+/// @brief The vertex positions of a `.ply`, faces or not (a point cloud such as
+/// write_points_ply's); InputError as read_mesh.
+std::vector<Vec3f> read_ply_points(const std::filesystem::path& path);
+
 enum class MeshFormat { Ply, Obj };
 
 /// @brief The same from bytes in memory; `name` is what messages call the source.

@@ -41,6 +41,23 @@ TEST(MeshIo, PlyAndObjRoundTrip) {
   fs::remove_all(dir);
 }
 
+// A point cloud (no faces) is refused as a mesh but read back as points, bit for bit
+TEST(MeshIo, PointCloudPlyReadsBackAsPoints) {
+  const fs::path f = fs::temp_directory_path() / fmt::format("wg_points_{}.ply", ::getpid());
+  PointCloud pc;
+  pc.positions = {1.5f, -2.25f, 1e-7f, 3.0e4f, 0.1f, -0.3f};
+  pc.property_names = {"diameter"};
+  pc.properties = {0.5f, 2.0f};
+  write_points_ply(f, pc);
+  const std::vector<Vec3f> back = read_ply_points(f);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0], Vec3f(1.5f, -2.25f, 1e-7f));
+  EXPECT_EQ(back[1], Vec3f(3.0e4f, 0.1f, -0.3f));
+  EXPECT_THROW(read_mesh(f), InputError);
+  fs::remove(f);
+  EXPECT_THROW(read_ply_points(f), InputError);
+}
+
 TEST(MeshIo, AsciiPlyPolygonsAreFanned) {
   const fs::path f = fs::temp_directory_path() / fmt::format("wg_ascii_{}.ply", ::getpid());
   std::ofstream(f) << "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\n"

@@ -97,10 +97,10 @@ float to_coordinate(const Source& s, double v, const std::string& where) {
   return float(v);
 }
 
-void check_indices(const Source& s, const TriangleMesh& m) {
+void check_indices(const Source& s, const TriangleMesh& m, bool need_faces = true) {
   for (uint32_t i : m.indices)
     if (i >= m.positions.size()) s.bad(fmt::format("face index {} out of range (the mesh has {} vertices)", i, m.positions.size()));
-  if (m.indices.empty()) s.bad("the mesh has no faces");
+  if (need_faces && m.indices.empty()) s.bad("the mesh has no faces");
 }
 
 void fan(std::vector<uint32_t>& out, const std::vector<uint32_t>& poly) {
@@ -174,7 +174,7 @@ struct Bytes {
   }
 };
 
-TriangleMesh parse_ply(const Source& s, std::string_view bytes) {
+TriangleMesh parse_ply(const Source& s, std::string_view bytes, bool need_faces = true) {
   Tokens head{bytes};
   if (head.next_in_line() != "ply") s.bad("not a PLY file (no 'ply' on its first line)");
   head.rest_of_line();
@@ -320,7 +320,7 @@ TriangleMesh parse_ply(const Source& s, std::string_view bytes) {
       }
     }
   }
-  check_indices(s, m);
+  check_indices(s, m, need_faces);
   return m;
 }
 
@@ -423,12 +423,9 @@ TriangleMesh parse_mesh(std::string_view bytes, MeshFormat format, const std::st
   }
 }
 
-TriangleMesh read_mesh(const fs::path& path) {
-  const Source s{path.string()};
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) s.bad(fs::exists(path, ec) ? "not a regular file" : "no such file");
-  const auto ext = path.extension().string();
-  if (ext != ".ply" && ext != ".obj") s.bad("meshes are read from .ply or .obj files");
+namespace {
+
+std::string read_bytes(const Source& s, const fs::path& path) {
   std::string bytes;
   try {
     std::ifstream in(path, std::ios::binary);
@@ -438,6 +435,31 @@ TriangleMesh read_mesh(const fs::path& path) {
   } catch (const std::bad_alloc&) {
     s.bad("too large to read into memory");
   }
+  return bytes;
+}
+
+}  // namespace
+
+std::vector<Vec3f> read_ply_points(const fs::path& path) {
+  const Source s{path.string()};
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) s.bad(fs::exists(path, ec) ? "not a regular file" : "no such file");
+  if (path.extension() != ".ply") s.bad("points are read from .ply files");
+  const std::string bytes = read_bytes(s, path);
+  try {
+    return parse_ply(s, bytes, false).positions;
+  } catch (const std::bad_alloc&) {
+    s.bad("too large or corrupt (out of memory while reading it)");
+  }
+}
+
+TriangleMesh read_mesh(const fs::path& path) {
+  const Source s{path.string()};
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) s.bad(fs::exists(path, ec) ? "not a regular file" : "no such file");
+  const auto ext = path.extension().string();
+  if (ext != ".ply" && ext != ".obj") s.bad("meshes are read from .ply or .obj files");
+  const std::string bytes = read_bytes(s, path);
   return parse_mesh(bytes, ext == ".ply" ? MeshFormat::Ply : MeshFormat::Obj, s.name);
 }
 

@@ -7,8 +7,18 @@
 
 namespace wg::render {
 
+/// @brief A box of pixels [x0, x1) × [y0, y1) of the camera's image, row 0 at the top;
+/// empty (x1 ≤ x0): the whole image.
+struct PixelWindow {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+};
+
 struct Film {
-  int width = 0, height = 0;
+  int width = 0, height = 0;         ///< of the pixels held: the window's, or the camera's image
+  int x0 = 0, y0 = 0;                ///< where they sit in the camera's image (a window's corner)
   int spp = 0;                       ///< samples per pixel averaged in
   std::vector<float> rgb;            ///< linear radiance, 3 per pixel, row 0 at the top
   std::vector<float> depth;          ///< distance to the first surface (0 where none), if asked

@@ -58,26 +58,41 @@ std::unique_ptr<Integrator> make_integrator(const RenderScene& scene, const Rend
 Film render(const RenderScene& scene, const RenderSettings& set, RenderStats& stats) {
   const auto start = Clock::now();
   const Camera& cam = scene.camera;
-  const CameraFrame frame(cam);
-  const bool aovs = set.aov_depth || set.aov_transmittance;
+  const PixelWindow win = set.window.empty() ? PixelWindow{0, 0, cam.width, cam.height} : set.window;
   // the film first (cheap to check), then the integrator's caches
+  const uint64_t film = film_bytes(win.width(), win.height(), set.aov_depth, set.aov_transmittance);
   {
     MemoryBudget budget(set.memory_budget, set.memory_used, set.budget_label);
-    budget.charge(film_bytes(cam.width, cam.height, set.aov_depth, set.aov_transmittance),
-                  fmt::format("a {} × {} film", cam.width, cam.height));
+    budget.charge(film, fmt::format("a {} × {} film", win.width(), win.height()));
   }
   RenderSettings inner = set;
-  inner.memory_used = set.memory_used + film_bytes(cam.width, cam.height, set.aov_depth, set.aov_transmittance);
+  inner.memory_used = set.memory_used + film;
   const auto cache_start = Clock::now();
   const std::unique_ptr<Integrator> integrator = make_integrator(scene, inner, stats);
   stats.cache_seconds = since(cache_start);
-  stats.memory_bytes += film_bytes(cam.width, cam.height, set.aov_depth, set.aov_transmittance);
+  Film f = render(scene, *integrator, set, stats);
+  stats.seconds = since(start);
+  return f;
+}
+
+Film render(const RenderScene& scene, const Integrator& integrator_ref, const RenderSettings& set, RenderStats& stats) {
+  const auto start = Clock::now();
+  const Camera& cam = scene.camera;
+  const CameraFrame frame(cam);
+  const bool aovs = set.aov_depth || set.aov_transmittance;
+  const PixelWindow win = set.window.empty() ? PixelWindow{0, 0, cam.width, cam.height} : set.window;
+  if (win.x0 < 0 || win.y0 < 0 || win.x1 > cam.width || win.y1 > cam.height)
+    throw InputError(fmt::format("window: pixels [{}, {}) × [{}, {}) must lie within the {} × {} image", win.x0, win.x1, win.y0,
+                                 win.y1, cam.width, cam.height));
+  const Integrator* integrator = &integrator_ref;
+  stats.memory_bytes += film_bytes(win.width(), win.height(), set.aov_depth, set.aov_transmittance);
 
   std::vector<Vec3f> sigma_t;
   for (const auto& m : scene.materials) sigma_t.push_back(m.sigma_t());
-  const size_t npx = size_t(cam.width) * size_t(cam.height);
+  const int ww = win.width(), wh = win.height();
+  const size_t npx = size_t(ww) * size_t(wh);
   std::vector<double> total(npx * 3, 0.0), pass(npx * 3, 0.0), total_aov(npx * 2, 0.0), pass_aov(aovs ? npx * 2 : 0, 0.0);
-  const int tx = (cam.width + kTile - 1) / kTile, ty = (cam.height + kTile - 1) / kTile;
+  const int tx = (ww + kTile - 1) / kTile, ty = (wh + kTile - 1) / kTile;
   const size_t tiles = size_t(tx) * size_t(ty);
   const bool centre = set.spp == 1 && set.time_limit <= 0;  // one sample: the pixel centre
   const int target = std::max(set.spp, 1);
@@ -89,8 +104,10 @@ Film render(const RenderScene& scene, const RenderSettings& set, RenderStats& st
   const auto sampling_start = Clock::now();
   const auto make_film = [&](int spp) {
     Film f;
-    f.width = cam.width;
-    f.height = cam.height;
+    f.width = ww;
+    f.height = wh;
+    f.x0 = win.x0;
+    f.y0 = win.y0;
     f.spp = spp;
     f.rgb.resize(npx * 3);
     const double inv = 1.0 / double(std::max(spp, 1));
@@ -124,13 +141,15 @@ Film render(const RenderScene& scene, const RenderSettings& set, RenderStats& st
           stopped = true;
           break;
         }
-        const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
-        for (int y = y0; y < std::min(y0 + kTile, cam.height); ++y)
-          for (int x = x0; x < std::min(x0 + kTile, cam.width); ++x) {
-            const size_t pix = size_t(y) * size_t(cam.width) + size_t(x);
+        const int x0 = win.x0 + int(tile % size_t(tx)) * kTile, y0 = win.y0 + int(tile / size_t(tx)) * kTile;
+        for (int y = y0; y < std::min(y0 + kTile, win.y1); ++y)
+          for (int x = x0; x < std::min(x0 + kTile, win.x1); ++x) {
+            // the random streams follow the pixel's place in the whole image, the buffers the window
+            const uint64_t image_pix = uint64_t(y) * uint64_t(cam.width) + uint64_t(x);
+            const size_t pix = size_t(y - win.y0) * size_t(ww) + size_t(x - win.x0);
             double sum[3] = {0, 0, 0}, aov[2] = {0, 0};
             for (int s = done; s < done + n; ++s) {
-              Sampler sampler(set.seed, uint64_t(pix), uint64_t(s));
+              Sampler sampler(set.seed, image_pix, uint64_t(s));
               const float jx = centre ? 0.5f : sampler.get1d(), jy = centre ? 0.5f : sampler.get1d();
               const Ray ray{cam.position, frame.direction(float(x) + jx, float(y) + jy)};
               const Rgb L = worker->sample(ray, sampler);

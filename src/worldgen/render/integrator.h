@@ -28,6 +28,9 @@ struct RenderSettings {
   double time_limit = 0;               ///< seconds of sampling, 0 = none
   int max_depth = 8;  ///< Mitsuba's counting: 1 = emitters and sky seen directly, 2 = direct light, −1 = unlimited
   uint64_t seed = 0;
+  /// only these pixels (empty: all): each is the same as in the whole image, bit for bit, so
+  /// windows rendered apart (processes, machines) assemble into the whole render
+  PixelWindow window;
   bool aov_depth = false, aov_transmittance = false;
   VolumeFilter filter = VolumeFilter::Nearest;
   uint64_t memory_budget = 0;  ///< bytes in all, 0 = unlimited
@@ -62,7 +65,8 @@ class Integrator {
   virtual std::unique_ptr<Worker> make_worker() const = 0;
 };
 
-/// @brief Prepares the integrator `settings.integrator` names for `scene` (its caches are
+/// @brief Prepares the integrator `settings.integrator` names for `scene`, keeping a copy of
+/// the settings (the scene must outlive it; its caches are
 /// counted against `settings.memory_budget` before they are allocated: BudgetError).
 std::unique_ptr<Integrator> make_integrator(const RenderScene& scene, const RenderSettings& settings, RenderStats& stats);
 
@@ -70,6 +74,10 @@ std::unique_ptr<Integrator> make_integrator(const RenderScene& scene, const Rend
 /// seconds, whichever comes first. Cancelled (progress hook) after a completed pass, it
 /// returns the film so far with stats.interrupted set; before one, it throws wg::Cancelled.
 Film render(const RenderScene& scene, const RenderSettings& settings, RenderStats& stats);
+
+/// @brief The same with an integrator already prepared for `scene` and these settings (its
+/// caches built once for many windows; make_integrator's memory is not counted again).
+Film render(const RenderScene& scene, const Integrator& integrator, const RenderSettings& settings, RenderStats& stats);
 
 /// @brief Bytes the film of a w × h render needs (image, accumulators and AOVs).
 uint64_t film_bytes(int width, int height, bool depth, bool transmittance);

@@ -110,7 +110,7 @@ class RaycastIntegrator final : public Integrator {
   std::unique_ptr<Worker> make_worker() const override { return std::make_unique<RaycastWorker>(*this); }
 
   const RenderScene& scene;
-  const RenderSettings& settings;
+  const RenderSettings settings;  // a copy: the integrator outlives the settings it was made with (render sessions)
   std::vector<Vec3f> sigma_t;
   std::unique_ptr<LightCache> cache;
   volume::MarchOptions march;

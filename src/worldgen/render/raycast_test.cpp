@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <worldgen/core/error.h>
 #include <worldgen/core/parallel.h>
 #include <worldgen/model/constant.h>
 #include <worldgen/model/field.h>
@@ -237,6 +238,50 @@ TEST(Raycast, SameSeedSameImageWithOneAndTwoThreads) {
     return render_raycast(s, {.spp = 3, .seed = 43}, st).rgb;
   }();
   EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(float))) << "the seed drives the sampler";
+}
+
+// Windows rendered apart (here with one prepared integrator, as a render session does) hold
+// exactly the whole render's pixels and AOVs: what lets tiles on a cluster assemble the image
+TEST(Raycast, WindowsAssembleIntoTheWholeImageBitForBit) {
+  RenderScene s = empty_scene(45, 29, {0, 3, -12}, {0, 1, 0}, 50.0f, {0.3f, 0.5f, 0.9f});
+  s.materials = {Material{.color = {0.6f, 0.5f, 0.4f}, .ks = 0.3f}, Material{.sigma_s = Rgb(0.3f), .sigma_a = Rgb(0.02f), .g = 0.5f}};
+  s.lights = {Light{.direction = normalize(Vec3f(0.3f, 1, -0.2f)), .power = {3, 3, 3}}};
+  s.geometry->add_plane({0, 0, 0}, {0, 1, 0}, 0);
+  s.volumes.push_back(medium_box({{-3, 0.5, -1}, {0, 3, 2}}, 0.2, 1.0, 1));
+  s.geometry->commit();
+  RenderSettings set{.integrator = "raycast", .spp = 5, .seed = 9, .aov_depth = true, .aov_transmittance = true};
+  RenderStats st;
+  const Film whole = render(s, set, st);
+  const auto integrator = make_integrator(s, set, st);
+  std::vector<float> rgb(whole.rgb.size(), -1.0f), depth(whole.depth.size(), -1.0f), trans(whole.transmittance.size(), -1.0f);
+  // uneven windows, not multiples of the driver's 16-pixel tiles
+  for (const auto& [xa, xb] : {std::pair{0, 13}, std::pair{13, 40}, std::pair{40, 45}})
+    for (const auto& [ya, yb] : {std::pair{0, 7}, std::pair{7, 29}}) {
+      set.window = {xa, ya, xb, yb};
+      const Film w = render(s, *integrator, set, st);
+      ASSERT_EQ(w.width, xb - xa);
+      ASSERT_EQ(w.height, yb - ya);
+      EXPECT_EQ(w.x0, xa);
+      EXPECT_EQ(w.y0, ya);
+      for (int y = 0; y < w.height; ++y)
+        for (int x = 0; x < w.width; ++x) {
+          const size_t i = size_t(ya + y) * 45 + size_t(xa + x), j = size_t(y) * size_t(w.width) + size_t(x);
+          for (int c = 0; c < 3; ++c) rgb[3 * i + size_t(c)] = w.rgb[3 * j + size_t(c)];
+          depth[i] = w.depth[j];
+          trans[i] = w.transmittance[j];
+        }
+    }
+  EXPECT_EQ(0, std::memcmp(rgb.data(), whole.rgb.data(), rgb.size() * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(depth.data(), whole.depth.data(), depth.size() * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(trans.data(), whole.transmittance.data(), trans.size() * sizeof(float)));
+  // a window reaching past the image is refused, naming the image's size
+  set.window = {40, 0, 46, 29};
+  try {
+    render(s, *integrator, set, st);
+    ADD_FAILURE() << "a window past the image must be refused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("45 × 29"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -29,7 +29,7 @@ class VolpathIntegrator final : public Integrator {
   std::unique_ptr<Worker> make_worker() const override;
 
   const RenderScene& scene;
-  const RenderSettings& settings;
+  const RenderSettings settings;  // a copy: the integrator outlives the settings it was made with (render sessions)
   Media media;
 };
 

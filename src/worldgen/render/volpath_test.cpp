@@ -165,6 +165,23 @@ TEST(Volpath, SameImageWithOneAndTwoThreads) {
   EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(float)));
 }
 
+TEST(Volpath, AWindowHoldsTheWholeImagesPixelsBitForBit) {
+  RenderScene s = empty_scene(40, 24, {0, 3, -12}, {0, 1, 0}, 50.0f, {0.3f, 0.5f, 0.9f});
+  s.materials = {Material{.color = {0.6f, 0.5f, 0.4f}}, Material{.sigma_s = Rgb(0.3f, 0.4f, 0.5f), .sigma_a = Rgb(0.02f), .g = 0.5f}};
+  s.lights = {Light{.direction = normalize(Vec3f(0.3f, 1, -0.2f)), .power = {3, 3, 3}}};
+  s.geometry->add_plane({0, 0, 0}, {0, 1, 0}, 0);
+  s.volumes.push_back(std::make_unique<volume::RenderVolume>(*bake_box({{-3, 0.5, -1}, {0, 3, 2}}, 0.2, 1.0, 1)));
+  s.geometry->commit();
+  RenderSettings set{.integrator = "volpath", .spp = 7, .max_depth = -1, .seed = 3};
+  RenderStats st;
+  const Film whole = render(s, set, st);
+  set.window = {11, 5, 30, 21};
+  const Film w = render(s, set, st);
+  ASSERT_EQ(w.rgb.size(), size_t(19 * 16 * 3));
+  for (int y = 0; y < 16; ++y)
+    EXPECT_EQ(0, std::memcmp(&w.rgb[size_t(y) * 19 * 3], &whole.rgb[(size_t(5 + y) * 40 + 11) * 3], 19 * 3 * sizeof(float))) << "row " << y;
+}
+
 }  // namespace
 }  // namespace wg::render
 

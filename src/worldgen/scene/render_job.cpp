@@ -158,8 +158,21 @@ render::RenderScene make_render_scene(const Scene& scene, const World& world) {
   return rs;
 }
 
-RenderReport render(const Scene& scene, const RenderOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+// What a render needs before sampling: the options checked (exit-2 errors name the option),
+// the world baked and its render scene made within the budget, the settings filled in.
+struct Prepared {
+  World world;
+  render::RenderScene rs;
+  render::RenderSettings set;
+  RenderReport rep;
+};
+
+}  // namespace
+
+RenderChecked check_render_options(const Scene& scene, const RenderOptions& opt) {
+  RenderChecked k;
   const std::string file = scene.file.string();
   // the options first: nothing is baked for a bad command line
   const bool to_file = !opt.image.empty() || !opt.film_out;
@@ -168,34 +181,56 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
     throw InputError(fmt::format("-o {}: the image must end in .png (sRGB) or .exr (linear)", opt.image.string()));
   if (to_file && !opt.image.parent_path().empty() && !fs::is_directory(opt.image.parent_path()))
     throw InputError(fmt::format("-o {}: no such folder: {}", opt.image.string(), opt.image.parent_path().string()));
-  const std::string integrator = opt.integrator.value_or(scene.render.integrator);
-  if (integrator != "raycast" && integrator != "volpath")
-    throw InputError(fmt::format("--integrator: must be \"raycast\" or \"volpath\", got \"{}\"", integrator));
-  const double time_limit = opt.time.value_or(scene.render.time);
-  if (!(time_limit >= 0.0 && time_limit <= 1e7))
-    throw InputError(fmt::format("--time: must be a number of seconds in [0, 1e7] (0 = no limit), got {}", time_limit));
+  k.integrator = opt.integrator.value_or(scene.render.integrator);
+  if (k.integrator != "raycast" && k.integrator != "volpath")
+    throw InputError(fmt::format("--integrator: must be \"raycast\" or \"volpath\", got \"{}\"", k.integrator));
+  k.time_limit = opt.time.value_or(scene.render.time);
+  if (!(k.time_limit >= 0.0 && k.time_limit <= 1e7))
+    throw InputError(fmt::format("--time: must be a number of seconds in [0, 1e7] (0 = no limit), got {}", k.time_limit));
   // with a time limit and no sample count asked, the time decides
-  const int spp = opt.spp.value_or(time_limit > 0 && !opt.spp ? 65536 : scene.render.spp);
-  if (spp < 1 || spp > 65536) throw InputError(fmt::format("--spp: must be in [1, 65536], got {}", spp));
+  k.spp = opt.spp.value_or(k.time_limit > 0 && !opt.spp ? 65536 : scene.render.spp);
+  if (k.spp < 1 || k.spp > 65536) throw InputError(fmt::format("--spp: must be in [1, 65536], got {}", k.spp));
   for (auto [name, v] : {std::pair{"--width", opt.width}, std::pair{"--height", opt.height}})
     if (v && (*v < 1 || *v > 16384)) throw InputError(fmt::format("{}: must be in [1, 16384], got {}", name, *v));
   for (const auto& a : opt.aovs)
     if (a != "depth" && a != "transmittance") throw InputError(fmt::format("--aov: must be \"depth\" or \"transmittance\", got \"{}\"", a));
+  k.width = opt.width.value_or(scene.camera.width);
+  k.height = opt.height.value_or(scene.camera.height);
+  const int w = k.width, h = k.height;
+  if (opt.window) {
+    const render::PixelWindow& win = *opt.window;
+    if (win.x0 < 0 || win.y0 < 0 || win.x1 > w || win.y1 > h || win.empty())
+      throw InputError(fmt::format("window: (x0, y0, x1, y1) = ({}, {}, {}, {}) must satisfy 0 ≤ x0 < x1 ≤ {} and 0 ≤ y0 < y1 ≤ {} "
+                                   "(the image's width and height)", win.x0, win.y0, win.x1, win.y1, w, h));
+  }
+  // the film against the memory budget before anything is baked
+  k.aov_depth = std::find(opt.aovs.begin(), opt.aovs.end(), "depth") != opt.aovs.end();
+  k.aov_transmittance = std::find(opt.aovs.begin(), opt.aovs.end(), "transmittance") != opt.aovs.end();
+  const int fw = opt.window ? opt.window->width() : w, fh = opt.window ? opt.window->height() : h;
+  if (render::film_bytes(fw, fh, k.aov_depth, k.aov_transmittance) > scene.world.memory_budget_mib * 1024 * 1024)
+    throw BudgetError(fmt::format("{}: camera.width × camera.height: a {} × {} film needs {:.0f} MiB, above world.memory_budget_mib ({} MiB)",
+                                  file, fw, fh, double(render::film_bytes(fw, fh, k.aov_depth, k.aov_transmittance)) / 1048576.0,
+                                  scene.world.memory_budget_mib));
+  return k;
+}
+
+namespace {
+
+std::unique_ptr<Prepared> prepare(const Scene& scene, const RenderOptions& opt, std::chrono::steady_clock::time_point t0) {
+  const std::string file = scene.file.string();
+  const RenderChecked k = check_render_options(scene, opt);
+  const std::string& integrator = k.integrator;
+  const double time_limit = k.time_limit;
+  const int spp = k.spp;
+  const bool aov_depth = k.aov_depth, aov_trans = k.aov_transmittance;
+  const int fw = opt.window ? opt.window->width() : k.width, fh = opt.window ? opt.window->height() : k.height;
   if (scene.lights.empty() && scene.sky.model == "gradient" && scene.sky.zenith == Vec3d(0.0) && scene.sky.horizon == Vec3d(0.0) && opt.log)
     opt.log("warning: the scene has no light and a black sky: the image will be black");
-
-  // the film against the memory budget before anything is baked
-  const bool aov_depth = std::find(opt.aovs.begin(), opt.aovs.end(), "depth") != opt.aovs.end();
-  const bool aov_trans = std::find(opt.aovs.begin(), opt.aovs.end(), "transmittance") != opt.aovs.end();
-  const int w = opt.width.value_or(scene.camera.width), h = opt.height.value_or(scene.camera.height);
   const uint64_t budget = scene.world.memory_budget_mib * 1024 * 1024;
   const std::string budget_label = fmt::format("{}: world.memory_budget_mib ({} MiB)", file, scene.world.memory_budget_mib);
-  if (render::film_bytes(w, h, aov_depth, aov_trans) > budget)
-    throw BudgetError(fmt::format("{}: camera.width × camera.height: a {} × {} film needs {:.0f} MiB, above world.memory_budget_mib ({} MiB)",
-                                  file, w, h, double(render::film_bytes(w, h, aov_depth, aov_trans)) / 1048576.0,
-                                  scene.world.memory_budget_mib));
 
-  RenderReport rep;
+  auto p = std::make_unique<Prepared>();
+  RenderReport& rep = p->rep;
   rep.scene = file;
   rep.image = opt.image.string();
   rep.integrator = integrator;
@@ -204,29 +239,30 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
   if (scene.sky.model == "physical" && opt.log)
     opt.log(fmt::format("{}: the sun at elevation {:.2f}°, azimuth {:.2f}°{}", file, scene.sky.sun_elevation, scene.sky.sun_azimuth,
                         scene.sky.sun_elevation < 0 ? " (below the horizon: no sun, a twilight sky)" : ""));
-  const World world = bake_world(scene, opt.progress);
+  p->world = bake_world(scene, opt.progress);
   rep.bake_seconds = since(t0);
 
   // the baked grids and their NanoVDB copies against the budget, before converting
   uint64_t used = 0;
-  for (const auto& v : world.volumes) used += v->stats().memory_bytes + volume::RenderVolume::estimate_bytes(*v);
+  for (const auto& v : p->world.volumes) used += v->stats().memory_bytes + volume::RenderVolume::estimate_bytes(*v);
   if (used > budget)
     throw BudgetError(fmt::format("{}: the baked volumes and their render copies need {:.1f} MiB, above the budget", budget_label,
                                   double(used) / 1048576.0));
   const auto t1 = std::chrono::steady_clock::now();
-  render::RenderScene rs = make_render_scene(scene, world);
-  if (opt.width) rs.camera.width = *opt.width;
-  if (opt.height) rs.camera.height = *opt.height;
+  p->rs = make_render_scene(scene, p->world);
+  if (opt.width) p->rs.camera.width = *opt.width;
+  if (opt.height) p->rs.camera.height = *opt.height;
   rep.setup_seconds = since(t1);
-  rep.width = rs.camera.width;
-  rep.height = rs.camera.height;
+  rep.width = fw;
+  rep.height = fh;
 
-  render::RenderSettings set;
+  render::RenderSettings& set = p->set;
   set.integrator = integrator;
   set.spp = spp;
   set.time_limit = time_limit;
   set.max_depth = scene.render.max_depth;
   set.seed = opt.seed.value_or(scene.world.seed);
+  if (opt.window) set.window = *opt.window;
   set.aov_depth = aov_depth;
   set.aov_transmittance = aov_trans;
   set.filter = scene.render.filter == "trilinear" ? render::VolumeFilter::Trilinear : render::VolumeFilter::Nearest;
@@ -235,49 +271,111 @@ RenderReport render(const Scene& scene, const RenderOptions& opt) {
   set.budget_label = budget_label;
   set.light_cache_cell = opt.light_cache_cell;
   set.progress = opt.progress;
+  return p;
+}
 
-  const fs::path stem = opt.image.parent_path() / opt.image.stem();
-  // write every output to its temporary, then move them all into place
-  const auto write_all = [&](const render::Film& film, bool final_write) {
-    std::vector<std::unique_ptr<AtomicFile>> outs;
-    std::vector<std::string> names;
-    const auto stage = [&](const fs::path& p) {
-      outs.push_back(std::make_unique<AtomicFile>(p));
-      names.push_back(p.string());
-      return outs.back()->temp_path();
-    };
-    if (opt.image.extension() == ".png") {
-      // the display image: exposure (fixed or from this film) and the tone curve; EXR keeps radiance
-      std::vector<float> px = film.rgb;
-      const size_t n = px.size() / 3;
-      // auto: within the range a scene may set by hand (a night stays dark, not grey)
-      const float ev = scene.camera.auto_exposure ? std::clamp(render::auto_exposure_ev(px.data(), n), -30.0f, 30.0f)
-                                                  : float(scene.camera.exposure);
-      rep.exposure_ev = ev;
-      render::tone_map(px.data(), n, render::exposure_scale(ev), scene.camera.tone == "aces" ? render::ToneCurve::Aces : render::ToneCurve::None);
-      io::write_image(stage(opt.image), film.width, film.height, 3, px);
-    } else {
-      io::write_image(stage(opt.image), film.width, film.height, 3, film.rgb);
-    }
-    if (set.aov_depth) io::write_image(stage(stem.string() + "_depth.exr"), film.width, film.height, 1, film.depth);
-    if (set.aov_transmittance)
-      io::write_image(stage(stem.string() + "_transmittance.exr"), film.width, film.height, 1, film.transmittance);
-    for (auto& o : outs) o->commit();
-    if (final_write) rep.files = names;
+}  // namespace
+
+std::vector<std::string> write_render_outputs(const Scene& scene, const fs::path& image, const render::Film& film,
+                                              std::optional<double>* exposure_ev) {
+  std::vector<std::unique_ptr<AtomicFile>> outs;
+  std::vector<std::string> names;
+  const auto stage = [&](const fs::path& p) {
+    outs.push_back(std::make_unique<AtomicFile>(p));
+    names.push_back(p.string());
+    return outs.back()->temp_path();
   };
+  const size_t n = size_t(film.width) * size_t(film.height);
+  if (film.rgb.size() != 3 * n || (!film.depth.empty() && film.depth.size() != n) ||
+      (!film.transmittance.empty() && film.transmittance.size() != n))
+    throw InputError(fmt::format("{}: the film's buffers do not hold {} × {} pixels", image.string(), film.width, film.height));
+  const fs::path stem = image.parent_path() / image.stem();
+  // the EXRs' capture date is the scene's (its sun's date and time), not the wall clock's:
+  // the same render is the same bytes, in one process or assembled from tiles
+  io::ImageMetadata meta;
+  meta.datetime = scene_datetime(scene);
+  if (image.extension() == ".png") {
+    // the display image: exposure (fixed or from this film) and the tone curve; EXR keeps radiance
+    std::vector<float> px = film.rgb;
+    // auto: within the range a scene may set by hand (a night stays dark, not grey)
+    const float ev = scene.camera.auto_exposure ? std::clamp(render::auto_exposure_ev(px.data(), n), -30.0f, 30.0f)
+                                                : float(scene.camera.exposure);
+    if (exposure_ev) *exposure_ev = ev;
+    render::tone_map(px.data(), n, render::exposure_scale(ev), scene.camera.tone == "aces" ? render::ToneCurve::Aces : render::ToneCurve::None);
+    io::write_image(stage(image), film.width, film.height, 3, px);
+  } else if (image.extension() == ".exr") {
+    io::write_image(stage(image), film.width, film.height, 3, film.rgb, meta);
+  } else {
+    throw InputError(fmt::format("-o {}: the image must end in .png (sRGB) or .exr (linear)", image.string()));
+  }
+  if (!film.depth.empty()) io::write_image(stage(stem.string() + "_depth.exr"), film.width, film.height, 1, film.depth, meta);
+  if (!film.transmittance.empty())
+    io::write_image(stage(stem.string() + "_transmittance.exr"), film.width, film.height, 1, film.transmittance, meta);
+  for (auto& o : outs) o->commit();
+  return names;
+}
+
+RenderReport render(const Scene& scene, const RenderOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::unique_ptr<Prepared> p = prepare(scene, opt, t0);
+  RenderReport& rep = p->rep;
+  render::RenderSettings& set = p->set;
+  const bool to_file = !opt.image.empty() || !opt.film_out;
   if (to_file) {
     set.checkpoint_seconds = opt.checkpoint_seconds;
     set.checkpoint = [&](const render::Film& film) {
-      write_all(film, false);
+      write_render_outputs(scene, opt.image, film, &rep.exposure_ev);
       if (opt.log) opt.log(fmt::format("{}: {} spp so far ({:.1f} s)", opt.image.string(), film.spp, since(t0)));
     };
   }
-  render::Film film = render::render(rs, set, rep.stats);
+  render::Film film = render::render(p->rs, set, rep.stats);
   rep.spp = film.spp;
-  if (to_file) write_all(film, true);
+  if (to_file) rep.files = write_render_outputs(scene, opt.image, film, &rep.exposure_ev);
   if (opt.film_out) *opt.film_out = std::move(film);
   rep.seconds = since(t0);
   return rep;
+}
+
+struct RenderSession::Impl {
+  std::unique_ptr<Prepared> p;
+  std::unique_ptr<render::Integrator> integrator;
+  render::RenderStats setup_stats;
+};
+
+RenderSession::RenderSession(const Scene& scene, const RenderOptions& opt) : m(std::make_unique<Impl>()) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (opt.time.value_or(scene.render.time) > 0)
+    throw InputError(fmt::format("{}: render.time: a render in windows takes a fixed number of samples (render.spp or --spp), "
+                                 "not a time limit, so that its windows assemble into one image", scene.file.string()));
+  if (opt.window) throw InputError("window: a render session takes its windows one by one, not in its options");
+  RenderOptions o = opt;
+  o.image.clear();
+  render::Film unused;
+  o.film_out = &unused;  // no file: the windows are returned
+  m->p = prepare(scene, o, t0);
+  // the integrator's caches against the budget beside a film of the whole image (the most a window needs)
+  render::RenderSettings inner = m->p->set;
+  inner.memory_used += render::film_bytes(m->p->rs.camera.width, m->p->rs.camera.height, inner.aov_depth, inner.aov_transmittance);
+  const auto tc = std::chrono::steady_clock::now();
+  m->integrator = render::make_integrator(m->p->rs, inner, m->setup_stats);
+  m->setup_stats.cache_seconds = since(tc);
+}
+
+RenderSession::~RenderSession() = default;
+
+int RenderSession::width() const { return m->p->rs.camera.width; }
+int RenderSession::height() const { return m->p->rs.camera.height; }
+const RenderReport& RenderSession::setup_report() const { return m->p->rep; }
+const render::RenderStats& RenderSession::setup_stats() const { return m->setup_stats; }
+
+render::Film RenderSession::render(const render::PixelWindow& window, render::RenderStats& stats, const Progress& progress) const {
+  if (window.x0 < 0 || window.y0 < 0 || window.x1 > width() || window.y1 > height() || window.empty())
+    throw InputError(fmt::format("window: (x0, y0, x1, y1) = ({}, {}, {}, {}) must satisfy 0 ≤ x0 < x1 ≤ {} and 0 ≤ y0 < y1 ≤ {} "
+                                 "(the image's width and height)", window.x0, window.y0, window.x1, window.y1, width(), height()));
+  render::RenderSettings set = m->p->set;
+  set.window = window;
+  set.progress = progress;
+  return render::render(m->p->rs, *m->integrator, set, stats);
 }
 
 }  // namespace wg::scene

@@ -417,4 +417,27 @@ Scene load_scene(const fs::path& file) {
   return parse_scene(ss.str(), file);
 }
 
+std::string scene_datetime(const Scene& scene, double t) {
+  const SkyDesc& s = scene.sky;
+  const int y = s.located ? s.year : 2000, mo = s.located ? s.month : 1, d0 = s.located ? s.day : 1;
+  const double h0 = s.located ? s.hour : 0.0;
+  const long total = std::lround(h0 * 3600.0 + t);
+  // days from civil (Howard Hinnant's algorithm), then back
+  const auto days_from_civil = [](long y_, unsigned m_, unsigned d_) {
+    y_ -= m_ <= 2;
+    const long era = (y_ >= 0 ? y_ : y_ - 399) / 400;
+    const unsigned yoe = unsigned(y_ - era * 400), doy = (153 * (m_ + (m_ > 2 ? -3 : 9)) + 2) / 5 + d_ - 1;
+    return era * 146097 + long(yoe * 365 + yoe / 4 - yoe / 100 + doy) - 719468;
+  };
+  long z = days_from_civil(y, unsigned(mo), unsigned(d0)) + total / 86400 + 719468;
+  const long sec = total % 86400;
+  const long era = (z >= 0 ? z : z - 146096) / 146097;
+  const unsigned doe = unsigned(z - era * 146097), yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
+  const unsigned doy = doe - (365 * yoe + yoe / 4 - yoe / 100), mp = (5 * doy + 2) / 153;
+  const unsigned dd = doy - (153 * mp + 2) / 5 + 1, mm = mp < 10 ? mp + 3 : mp - 9;
+  const long yy = long(yoe) + era * 400 + (mm <= 2);
+  return fmt::format("{:04d}:{:02d}:{:02d} {:02d}:{:02d}:{:02d}", yy, mm, dd, sec / 3600, sec / 60 % 60, sec % 60);
+}
+
+
 }  // namespace wg::scene

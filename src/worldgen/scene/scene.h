@@ -192,4 +192,10 @@ Scene load_scene(const std::filesystem::path& file);
 /// @brief Same, from TOML text (`file` names it in messages and resolves relative paths).
 Scene parse_scene(const std::string& text, const std::filesystem::path& file);
 
+/// @brief The scene's clock as an EXR capture date ("YYYY:MM:DD HH:MM:SS"): the sky's date
+/// and local time where the scene places the sun, else 2000-01-01 00:00, plus `seconds`
+/// (a simulation's time). Files stamped with it, never with the wall clock, are the same
+/// bytes on every run.
+std::string scene_datetime(const Scene& scene, double seconds = 0.0);
+
 }  // namespace wg::scene

@@ -332,36 +332,11 @@ std::vector<float> precipitation_mm(const sim::Model& m) {
   return mm;
 }
 
-// The simulated clock as a date: the sky's date and time where the scene places the sun,
-// else 2000-01-01 00:00 local, plus the simulated seconds (the EXR's capture date, so that the
-// same run gives the same bytes).
-std::string simulated_datetime(const Scene& scene, double t) {
-  const SkyDesc& s = scene.sky;
-  const int y = s.located ? s.year : 2000, mo = s.located ? s.month : 1, d0 = s.located ? s.day : 1;
-  const double h0 = s.located ? s.hour : 0.0;
-  const long total = std::lround(h0 * 3600.0 + t);
-  // days from civil (Howard Hinnant's algorithm), then back
-  const auto days_from_civil = [](long y_, unsigned m_, unsigned d_) {
-    y_ -= m_ <= 2;
-    const long era = (y_ >= 0 ? y_ : y_ - 399) / 400;
-    const unsigned yoe = unsigned(y_ - era * 400), doy = (153 * (m_ + (m_ > 2 ? -3 : 9)) + 2) / 5 + d_ - 1;
-    return era * 146097 + long(yoe * 365 + yoe / 4 - yoe / 100 + doy) - 719468;
-  };
-  long z = days_from_civil(y, unsigned(mo), unsigned(d0)) + total / 86400 + 719468;
-  const long sec = total % 86400;
-  const long era = (z >= 0 ? z : z - 146096) / 146097;
-  const unsigned doe = unsigned(z - era * 146097), yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  const unsigned doy = doe - (365 * yoe + yoe / 4 - yoe / 100), mp = (5 * doy + 2) / 153;
-  const unsigned dd = doy - (153 * mp + 2) / 5 + 1, mm = mp < 10 ? mp + 3 : mp - 9;
-  const long yy = long(yoe) + era * 400 + (mm <= 2);
-  return fmt::format("{:04d}:{:02d}:{:02d} {:02d}:{:02d}:{:02d}", yy, mm, dd, sec / 3600, sec / 60 % 60, sec % 60);
-}
-
 void write_precipitation(const fs::path& dir, const Scene& scene, const sim::Model& m, const Setup& su, int frame, double time) {
   const sim::GridShape& s = m.shape();
   const std::vector<float> mm = precipitation_mm(m);
   io::ImageMetadata meta;
-  meta.datetime = simulated_datetime(scene, time);
+  meta.datetime = scene_datetime(scene, time);
   meta.strings = {{"worldgen:units", "mm"}, {"worldgen:quantity", "accumulated precipitation"}, {"worldgen:frame", std::to_string(frame)}};
   io::write_image(dir / "precipitation.exr", s.nx, s.nz, 1, mm, meta);
   io::write_heightmap(dir / "precipitation.png", mm, s.nx, s.nz, "precipitation", "mm");  // 16-bit, its mm range in the metadata
@@ -512,7 +487,34 @@ Scene frame_scene(const Scene& scene, const fs::path& vdb, const std::vector<sim
   return r;
 }
 
+// The drops a frame's render shows: their positions rounded to float, as the frame's
+// rain_NNNN.ply holds them, so that a render from the files is this render byte for byte
+std::vector<sim::RainDrop> shown_drops(const std::vector<sim::RainDrop>& drops) {
+  std::vector<sim::RainDrop> r = drops;
+  for (auto& d : r) d.position = Vec3d(Vec3f(d.position));
+  return r;
+}
+
 }  // namespace
+
+RenderReport render_simulation_frame(const Scene& scene, const fs::path& dir, int frame, RenderOptions ro) {
+  const std::string file = scene.file.string();
+  if (!scene.simulation.present) throw KeyError(file, "simulation", "the scene has no [simulation]: no frames to render");
+  if (io::parse_up_axis(scene.exports.up_axis) != io::UpAxis::Y)
+    throw KeyError(file, "export.up_axis", "frames written z up are rendered while they are simulated (`worldgen simulate --render`), "
+                                           "not from their files");
+  if (frame < 0 || frame > 999999) throw InputError(fmt::format("frame: must be in [0, 999999], got {}", frame));
+  const fs::path vdb = dir / frame_name(frame, "vdb"), ply = dir / frame_name(frame, "ply", "rain_");
+  if (!fs::is_regular_file(vdb))
+    throw InputError(fmt::format("{}: no such file: frame {} of the simulation in {} (`worldgen simulate` writes it)", vdb.string(), frame,
+                                 dir.string()));
+  std::vector<sim::RainDrop> drops;
+  if (fs::is_regular_file(ply))
+    for (const auto& p : io::read_ply_points(ply)) drops.push_back({Vec3d(p), {}, 0.0});
+  if (ro.image.empty()) ro.image = dir / frame_name(frame, "png");
+  ro.checkpoint_seconds = 0.0;
+  return render(frame_scene(scene, vdb, drops, scene.simulation.cell_size), ro);
+}
 
 std::string SimulateReport::to_json() const {
   const double minutes = simulated_seconds / 60.0;
@@ -600,7 +602,7 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
         render_copy.p = frame_vdb = out / (".render_" + frame_name(fl.frame, "vdb"));
         write_frame_vdb(frame_vdb, model, su.masses, fl.frame, fl.time, io::UpAxis::Y);
       }
-      const Scene fs_scene = frame_scene(scene, frame_vdb, drops, rep.cell_size);
+      const Scene fs_scene = frame_scene(scene, frame_vdb, shown_drops(drops), rep.cell_size);
       const RenderReport rr = render(fs_scene, ro);
       if (rr.stats.interrupted) throw Cancelled();  // no state: a rerun redoes this frame, image included
       rep.render_seconds += since(t1);

@@ -17,6 +17,7 @@
 #include <string>
 
 #include <worldgen/core/progress.h>
+#include <worldgen/scene/render_job.h>
 #include <worldgen/scene/scene.h>
 
 namespace wg::scene {
@@ -55,5 +56,11 @@ struct SimulateReport {
 /// state file of another scene, BudgetError above world.memory_budget_mib, Cancelled when the
 /// progress hook asks (the frames written so far stay, and a rerun resumes after them).
 SimulateReport simulate(const Scene& scene, const SimulateOptions& options);
+
+/// @brief Renders frame `frame` of the simulation `worldgen simulate` wrote into `dir` from its
+/// files (frame_NNNN.vdb, rain_NNNN.ply) to options.image (default DIR/frame_NNNN.png): the
+/// bytes `simulate --render` writes for it, so frames can be rendered apart (worldgen.dask) —
+/// for y-up exports (a z-up frame is rendered from the model's y-up copy while simulating).
+RenderReport render_simulation_frame(const Scene& scene, const std::filesystem::path& dir, int frame, RenderOptions options);
 
 }  // namespace wg::scene
