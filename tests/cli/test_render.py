@@ -2,6 +2,7 @@
 determinism with 1 and 2 threads, meshes as objects, and bad input exiting 2 with nothing
 written."""
 import json
+import re
 import struct
 import textwrap
 import zlib
@@ -266,3 +267,44 @@ def test_interrupted_render_writes_the_image_so_far(tmp_path):
     rep = json.loads((tmp_path / "r.json").read_text())
     assert rep["interrupted"] is True and 1 <= rep["spp"] < 65536
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".") or "tmp" in p.name], "no temporary left behind"
+
+
+def test_volumes_above_the_budget_for_render_are_refused_naming_what_fits(tmp_path):
+    """A cumulus whose bake fits a 25 MiB budget (estimate 21.5 MiB) but whose baked grids and
+    NanoVDB copies together (about 38 MiB) do not: exit 2 before converting, each volume's
+    share and the coarsening that fits named; at that coarsening the volumes fit (what is
+    refused then, in 25 MiB, is the light cache beside them)."""
+    cloud = textwrap.dedent("""\
+        [world]
+        memory_budget_mib = 25
+        [camera]
+        position = [0, 300, -900]
+        look_at = [0, 300, 0]
+        width = 32
+        height = 18
+        [[light]]
+        kind = "sun"
+        direction = [0.3, 1, 0.2]
+        [[material]]
+        name = "cloud"
+        sigma_s = 0.05
+        [[volume]]
+        name = "puff"
+        kind = "cumulus"
+        min = [-400, 100, -400]
+        max = [400, 700, 400]
+        voxel_size = 3.0
+        blob_count = 8
+        radius = [80, 160]
+        material = "cloud"
+        """)
+    (tmp_path / "s.toml").write_text(cloud)
+    proc = run("render", tmp_path / "s.toml", "-o", tmp_path / "s.png")
+    assert proc.returncode == 2, proc.stderr
+    assert "world.memory_budget_mib (25 MiB): `render` holds every volume in memory" in proc.stderr, proc.stderr
+    m = re.search(r"coarsen every voxel_size by ([0-9.]+)×", proc.stderr)
+    assert m and "puff:" in proc.stderr and "as NanoVDB" in proc.stderr, proc.stderr
+    assert not (tmp_path / "s.png").exists()
+    (tmp_path / "c.toml").write_text(cloud.replace("voxel_size = 3.0", f"voxel_size = {3.0 * float(m.group(1))}"))
+    coarse = run("render", tmp_path / "c.toml", "-o", tmp_path / "c.png")
+    assert "holds every volume in memory" not in coarse.stderr and "light cache" in coarse.stderr, coarse.stderr

@@ -244,10 +244,22 @@ std::unique_ptr<Prepared> prepare(const Scene& scene, const RenderOptions& opt, 
 
   // the baked grids and their NanoVDB copies against the budget, before converting
   uint64_t used = 0;
-  for (const auto& v : p->world.volumes) used += v->stats().memory_bytes + volume::RenderVolume::estimate_bytes(*v);
-  if (used > budget)
-    throw BudgetError(fmt::format("{}: the baked volumes and their render copies need {:.1f} MiB, above the budget", budget_label,
-                                  double(used) / 1048576.0));
+  std::string parts;
+  for (size_t i = 0; i < p->world.volumes.size(); ++i) {
+    const auto& v = *p->world.volumes[i];
+    const uint64_t baked = v.stats().memory_bytes, copy = volume::RenderVolume::estimate_bytes(v);
+    used += baked + copy;
+    parts += fmt::format("\n  {}: {:.1f} MiB baked + {:.1f} MiB as NanoVDB", p->world.instances[i].desc->name, double(baked) / 1048576.0,
+                         double(copy) / 1048576.0);
+  }
+  if (used > budget) {
+    // as the build's estimate: voxels grow with the cube of 1 / voxel_size at most
+    const double factor = std::ceil(std::cbrt(double(used) / double(budget)) * 20.0) / 20.0;
+    throw BudgetError(fmt::format("{}: `render` holds every volume in memory, baked and as NanoVDB: {:.1f} MiB, above the budget; raise "
+                                  "the budget, or coarsen every voxel_size by {:.2f}× (the volumes then fit; the light cache or majorants and the film "
+                                  "come on top):{}",
+                                  budget_label, double(used) / 1048576.0, factor, parts));
+  }
   const auto t1 = std::chrono::steady_clock::now();
   p->rs = make_render_scene(scene, p->world);
   if (opt.width) p->rs.camera.width = *opt.width;
