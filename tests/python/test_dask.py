@@ -149,6 +149,20 @@ def test_dask_render_survives_a_killed_worker(tmp_path, cluster):
     assert filecmp.cmp(tmp_path / "single.exr", tmp_path / "dask.exr", shallow=False)
 
 
+@pytest.mark.slow
+def test_half_voxel_tiled_render_gives_the_single_process_bytes(tmp_path, cluster):
+    """The half-voxel default scene (586 M active voxels; each worker bakes it whole, within a
+    12000 MiB budget) rendered at 160 × 90 in 48-pixel tiles on 2 workers: `worldgen render`'s
+    EXR byte for byte."""
+    _, client = cluster
+    scene_path = scene_copy(tmp_path, 2, 12000)
+    single_render(scene_path, tmp_path / "single.exr", "--width", "160", "--height", "90", "--spp", "2")
+    rep = worldgen.dask.render(worldgen.Scene.load(scene_path), tmp_path / "dask.exr", client, tile=48, width=160, height=90, spp=2,
+                               log=None)
+    assert rep["tiles"] == 8
+    assert filecmp.cmp(tmp_path / "single.exr", tmp_path / "dask.exr", shallow=False)
+
+
 def test_dask_render_refuses_what_cannot_be_tiled(tmp_path, cluster):
     _, client = cluster
     scene = worldgen.Scene.load(ROOT / "scenes" / "default.toml")
