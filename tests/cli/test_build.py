@@ -2,6 +2,7 @@
 insertion priority in the default scene, meshes in a mesh reader, determinism."""
 import json
 import struct
+import textwrap
 import tomllib
 
 import numpy as np
@@ -209,3 +210,37 @@ def test_info_names_a_wrong_manifest_field(tmp_path, bricked_build):
     proc = run("info", bad)
     assert proc.returncode == 2
     assert f"{bad}: brick_blocks: must be an integer in [1, 4096], got 9000" in proc.stderr
+
+
+def test_render_reads_a_bricked_volume_as_the_whole_one(tmp_path, default_build, bricked_build):
+    """A scene's `kind = "vdb"` volume given the bricked deck's bricks.toml renders to the same
+    EXR bytes as one given the in-memory build's deck.vdb: render takes a bricked build as input."""
+    whole_out, _, _ = default_build
+    out, _ = bricked_build
+    scene = textwrap.dedent("""\
+        [camera]
+        position = [-20000.0, 2500.0, 0.0]
+        look_at = [0.0, 700.0, 0.0]
+        fov = 60.0
+        width = 64
+        height = 36
+        [render]
+        spp = 1
+        [[light]]
+        kind = "sun"
+        direction = [0.3, 0.8, 0.2]
+        [[volume]]
+        name = "deck"
+        kind = "vdb"
+        file = "{file}"
+        min = [-15000.0, 300.0, -16000.0]
+        max = [8000.0, 1100.0, 16000.0]
+        voxel_size = 30.0
+        """)
+    for name, file in [("whole", whole_out / "deck.vdb"), ("bricks", out / "deck" / "bricks.toml")]:
+        (tmp_path / f"{name}.toml").write_text(scene.format(file=file))
+        run("render", tmp_path / f"{name}.toml", "-o", tmp_path / f"{name}.exr", check=True)
+    assert (tmp_path / "whole.exr").read_bytes() == (tmp_path / "bricks.exr").read_bytes()
+    import OpenImageIO as oiio
+    buf = oiio.ImageBuf(str(tmp_path / "bricks.exr"))
+    assert buf.getpixel(32, 18)[1] > 0, "the deck is lit, not a black image"

@@ -224,5 +224,61 @@ TEST_F(BrickedBuild, AWrongManifestFieldIsNamed) {
   EXPECT_NE(m.find(bad.string()), std::string::npos) << m;
 }
 
+// A scene's `kind = "vdb"` volume given a bricks.toml reads the bricks as one grid (what lets
+// `render` and `build` take a bricked build as input): its bake is the bake of the in-memory
+// build's .vdb of the same volume, voxel for voxel. (Reading four bricks in turn also caught
+// delay-loaded grids reading each other's temporary files.)
+TEST_F(BrickedBuild, AVdbVolumeReadsABrickManifestAsOneVolume) {
+  const auto reread = [&](const fs::path& file, const std::string& out) {
+    const Scene s = parse_scene(fmt::format(R"(
+[world]
+memory_budget_mib = 4096
+[[material]]
+name = "cloud"
+sigma_s = 0.05
+[[volume]]
+name = "again"
+kind = "vdb"
+file = "{}"
+min = [0, 0, 0]
+max = [3000, 500, 2600]
+voxel_size = 10
+material = "cloud"
+)", file.string()), dir / (out + ".toml"));
+    BuildOptions o;
+    o.out_dir = dir / out;
+    o.bricks = false;
+    build(s, o);
+    return read_grids(dir / out / "again.vdb");
+  };
+  const VdbGrids from_bricks = reread(dir / "bricks" / "ground" / "bricks.toml", "from_bricks");
+  const VdbGrids from_whole = reread(dir / "whole" / "ground.vdb", "from_whole");
+  ASSERT_TRUE(from_bricks.density && from_whole.density);
+  const BrickManifest m = read_brick_manifest(dir / "bricks" / "ground" / "bricks.toml");
+  ASSERT_EQ(m.bricks.size(), 4u) << "the ground's 2 × 1 × 2 bricks";
+  EXPECT_EQ(uint64_t(from_whole.density->activeVoxelCount()), m.active_voxels) << "the .vdb read back holds its own voxels";
+  EXPECT_EQ(from_bricks.density->activeVoxelCount(), from_whole.density->activeVoxelCount());
+  const auto w = from_whole.density->getConstAccessor();
+  for (auto it = from_bricks.density->cbeginValueOn(); it; ++it) {
+    openvdb::CoordBBox vb;
+    it.getBoundingBox(vb);
+    for (auto c = vb.begin(); c; ++c) {
+      ASSERT_TRUE(w.isValueOn(*c)) << *c;
+      ASSERT_EQ(*it, w.getValue(*c)) << *c;
+    }
+  }
+  // a manifest whose brick is gone is refused, naming the volume's key and the brick
+  const fs::path copy = dir / "broken";
+  fs::copy(dir / "bricks" / "ground", copy, fs::copy_options::recursive);
+  fs::remove(copy / m.bricks.front().file);
+  try {
+    reread(copy / "bricks.toml", "from_broken");
+    ADD_FAILURE() << "a missing brick must be refused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("volume[0].file"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(m.bricks.front().file), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace wg::scene

@@ -107,6 +107,12 @@ struct FieldMaker {
     try {
       volume::VdbFieldParams p = params;
       p.memory_budget = budget_bytes;
+      if (p.file.extension() == ".toml") {
+        // a bricked build's manifest: its bricks read as one volume
+        const BrickManifest m = read_brick_manifest(p.file);
+        if (m.bricks.empty()) throw InputError(fmt::format("{}: the bricked volume '{}' holds no voxels", p.file.string(), m.volume));
+        for (const auto& b : m.bricks) p.bricks.push_back(p.file.parent_path() / b.file);
+      }
       inst.field = volume::load_vdb_field(p);
     } catch (const InputError& e) {
       throw KeyError(file, v.key + ".file", e.what());

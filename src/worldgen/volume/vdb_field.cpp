@@ -58,7 +58,44 @@ class VdbField final : public model::Field {
 
 }  // namespace
 
+namespace {
+
+openvdb::FloatGrid::Ptr read_float_grid(const std::filesystem::path& path, const std::string& name, uint64_t budget) {
+  const std::string f = path.string();
+  const UntrustedVdb file = read_untrusted_vdb(path, &name, budget);
+  if (file.grids.empty()) throw InputError(fmt::format("{}: no grid named '{}'", f, quote(name)));
+  const openvdb::GridBase::Ptr base = file.grids.front();
+  auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+  if (!grid) throw InputError(fmt::format("{}: grid '{}' holds {} values, expected float", f, name, base->valueType()));
+  return grid;
+}
+
+}  // namespace
+
 std::unique_ptr<model::Field> load_vdb_field(const VdbFieldParams& p) {
+  if (!p.bricks.empty()) {
+    // a bricked volume: each brick's grid read apart (a corrupt one named), its leaves moved
+    // into the first's tree (OpenVDB's merge; the bricks' leaves are disjoint)
+    openvdb::FloatGrid::Ptr merged;
+    uint64_t used = 0;
+    for (const auto& b : p.bricks) {
+      const uint64_t left = p.memory_budget == 0 ? 0 : (used < p.memory_budget ? p.memory_budget - used : 1);
+      openvdb::FloatGrid::Ptr g = read_float_grid(b, p.grid, left);
+      if (!merged) {
+        merged = g;
+      } else {
+        if (g->transform() != merged->transform())
+          throw InputError(fmt::format("{}: brick {} has another transform than {}: not one volume's bricks", p.file.string(),
+                                       b.filename().string(), p.bricks.front().filename().string()));
+        merged->tree().merge(g->tree());
+      }
+      used = merged->memUsage();
+      if (p.memory_budget && used > p.memory_budget)
+        throw BudgetError(fmt::format("{}: its bricks' '{}' grids need more than {:.1f} MiB in memory, above the budget", p.file.string(),
+                                      p.grid, double(p.memory_budget) / 1048576.0));
+    }
+    return std::make_unique<VdbField>(merged, p);
+  }
   const std::string f = p.file.string();
   const UntrustedVdb file = read_untrusted_vdb(p.file, &p.grid, p.memory_budget);
   if (file.grids.empty()) throw InputError(fmt::format("{}: no grid named '{}'", f, quote(p.grid)));

@@ -381,7 +381,11 @@ UntrustedVdb read_untrusted_vdb(const fs::path& path, const std::string* grid, u
   // the grids, from the stream the child made of them
   UntrustedVdb out;
   std::istringstream is(text, std::ios::binary);
-  openvdb::io::Stream in(is);
+  // read now, not delayed: a delay-loading Stream copies the bytes to a temporary file that it
+  // deletes with itself, and maps it by name only when a leaf is first read — by then another
+  // read's temporary may have the same name (two bricks' grids read in turn held each other's
+  // voxels)
+  openvdb::io::Stream in(is, /*delayLoad=*/false);
   out.grids = *in.getGrids();
   out.meta = in.getMetadata();
   if (const auto v = out.meta->getMetadata<openvdb::StringMetadata>("worldgen:file_version")) out.version = v->value();
