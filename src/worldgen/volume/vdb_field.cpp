@@ -81,6 +81,7 @@ std::unique_ptr<model::Field> load_vdb_field(const VdbFieldParams& p) {
     for (const auto& b : p.bricks) {
       const uint64_t left = p.memory_budget == 0 ? 0 : (used < p.memory_budget ? p.memory_budget - used : 1);
       openvdb::FloatGrid::Ptr g = read_float_grid(b, p.grid, left);
+      used += g->memUsage();  // the brick's nodes move into the merged tree
       if (!merged) {
         merged = g;
       } else {
@@ -89,20 +90,13 @@ std::unique_ptr<model::Field> load_vdb_field(const VdbFieldParams& p) {
                                        b.filename().string(), p.bricks.front().filename().string()));
         merged->tree().merge(g->tree());
       }
-      used = merged->memUsage();
       if (p.memory_budget && used > p.memory_budget)
         throw BudgetError(fmt::format("{}: its bricks' '{}' grids need more than {:.1f} MiB in memory, above the budget", p.file.string(),
                                       p.grid, double(p.memory_budget) / 1048576.0));
     }
     return std::make_unique<VdbField>(merged, p);
   }
-  const std::string f = p.file.string();
-  const UntrustedVdb file = read_untrusted_vdb(p.file, &p.grid, p.memory_budget);
-  if (file.grids.empty()) throw InputError(fmt::format("{}: no grid named '{}'", f, quote(p.grid)));
-  const openvdb::GridBase::Ptr base = file.grids.front();
-  auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
-  if (!grid) throw InputError(fmt::format("{}: grid '{}' holds {} values, expected float", f, p.grid, base->valueType()));
-  return std::make_unique<VdbField>(grid, p);
+  return std::make_unique<VdbField>(read_float_grid(p.file, p.grid, p.memory_budget), p);
 }
 
 }  // namespace wg::volume
