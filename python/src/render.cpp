@@ -60,10 +60,11 @@ bool release_session() {
   return bool(old);
 }
 
-nb::object film_array(std::vector<float>&& v, const wg::render::Film& f, size_t channels) {
+// one of a film's buffers as a (height, width[, channels]) array, or None where it is empty
+nb::object film_array(std::vector<float>&& v, size_t height, size_t width, size_t channels) {
   if (v.empty()) return nb::none();
-  if (channels == 1) return nb::cast(to_numpy(std::move(v), {size_t(f.height), size_t(f.width)}));
-  return nb::cast(to_numpy(std::move(v), {size_t(f.height), size_t(f.width), channels}));
+  if (channels == 1) return nb::cast(to_numpy(std::move(v), {height, width}));
+  return nb::cast(to_numpy(std::move(v), {height, width, channels}));
 }
 
 }  // namespace
@@ -132,10 +133,10 @@ void bind_render(nb::module_& m) {
         d["rays"] = stats.rays();
         d["seconds"] = stats.seconds;
         d["prepare_seconds"] = prepare_seconds;
-        const wg::render::Film shape = film;  // sizes only after the moves
-        d["rgb"] = film_array(std::move(film.rgb), shape, 3);
-        d["depth"] = film_array(std::move(film.depth), shape, 1);
-        d["transmittance"] = film_array(std::move(film.transmittance), shape, 1);
+        const size_t h = size_t(film.height), w = size_t(film.width);
+        d["rgb"] = film_array(std::move(film.rgb), h, w, 3);
+        d["depth"] = film_array(std::move(film.depth), h, w, 1);
+        d["transmittance"] = film_array(std::move(film.transmittance), h, w, 1);
         return d;
       },
       nb::arg("scene"), nb::arg("window"), nb::arg("width") = nb::none(), nb::arg("height") = nb::none(), nb::arg("spp") = nb::none(),

@@ -169,6 +169,13 @@ struct Prepared {
   RenderReport rep;
 };
 
+// A window of a w × h image: not empty, inside the image
+void check_window(const render::PixelWindow& win, int w, int h) {
+  if (win.x0 < 0 || win.y0 < 0 || win.x1 > w || win.y1 > h || win.empty())
+    throw InputError(fmt::format("window: (x0, y0, x1, y1) = ({}, {}, {}, {}) must satisfy 0 ≤ x0 < x1 ≤ {} and 0 ≤ y0 < y1 ≤ {} "
+                                 "(the image's width and height)", win.x0, win.y0, win.x1, win.y1, w, h));
+}
+
 }  // namespace
 
 RenderChecked check_render_options(const Scene& scene, const RenderOptions& opt) {
@@ -197,12 +204,7 @@ RenderChecked check_render_options(const Scene& scene, const RenderOptions& opt)
   k.width = opt.width.value_or(scene.camera.width);
   k.height = opt.height.value_or(scene.camera.height);
   const int w = k.width, h = k.height;
-  if (opt.window) {
-    const render::PixelWindow& win = *opt.window;
-    if (win.x0 < 0 || win.y0 < 0 || win.x1 > w || win.y1 > h || win.empty())
-      throw InputError(fmt::format("window: (x0, y0, x1, y1) = ({}, {}, {}, {}) must satisfy 0 ≤ x0 < x1 ≤ {} and 0 ≤ y0 < y1 ≤ {} "
-                                   "(the image's width and height)", win.x0, win.y0, win.x1, win.y1, w, h));
-  }
+  if (opt.window) check_window(*opt.window, w, h);
   // the film against the memory budget before anything is baked
   k.aov_depth = std::find(opt.aovs.begin(), opt.aovs.end(), "depth") != opt.aovs.end();
   k.aov_transmittance = std::find(opt.aovs.begin(), opt.aovs.end(), "transmittance") != opt.aovs.end();
@@ -381,9 +383,7 @@ const RenderReport& RenderSession::setup_report() const { return m->p->rep; }
 const render::RenderStats& RenderSession::setup_stats() const { return m->setup_stats; }
 
 render::Film RenderSession::render(const render::PixelWindow& window, render::RenderStats& stats, const Progress& progress) const {
-  if (window.x0 < 0 || window.y0 < 0 || window.x1 > width() || window.y1 > height() || window.empty())
-    throw InputError(fmt::format("window: (x0, y0, x1, y1) = ({}, {}, {}, {}) must satisfy 0 ≤ x0 < x1 ≤ {} and 0 ≤ y0 < y1 ≤ {} "
-                                 "(the image's width and height)", window.x0, window.y0, window.x1, window.y1, width(), height()));
+  check_window(window, width(), height());
   render::RenderSettings set = m->p->set;
   set.window = window;
   set.progress = progress;
