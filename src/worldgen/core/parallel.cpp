@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -15,6 +16,7 @@ namespace wg {
 
 namespace {
 std::atomic<int> g_thread_limit{0};  // the innermost ThreadLimit's count, 0: none
+thread_local int t_thread_limit = 0;  // this thread's with_thread_limit count, 0: none
 
 #ifdef WG_PARALLEL_STD_THREADS
 // The ThreadSanitizer build also keeps oneTBB to one thread, the caller's (docs/decisions.md 58):
@@ -45,6 +47,7 @@ ThreadLimit::ThreadLimit(int threads) : m_impl(std::make_unique<Impl>()) {
 ThreadLimit::~ThreadLimit() { g_thread_limit = m_impl->previous; }
 
 int thread_count() {
+  if (t_thread_limit > 0) return t_thread_limit;
   const int limit = g_thread_limit.load();
   if (limit > 0) return limit;
 #ifdef WG_PARALLEL_STD_THREADS
@@ -75,8 +78,7 @@ void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_
   if (n == 0) return;
   grain = std::max<size_t>(grain, 1);
   const size_t chunks = (n + grain - 1) / grain;
-  const int limit = g_thread_limit.load();
-  const size_t threads = std::min<size_t>(chunks, limit > 0 ? size_t(limit) : std::max(2u, std::thread::hardware_concurrency()));
+  const size_t threads = std::min<size_t>(chunks, size_t(thread_count()));
   std::atomic<size_t> next{0};
   std::exception_ptr error;
   std::mutex error_mutex;
@@ -99,6 +101,22 @@ void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_
 }
 
 #endif
+
+void with_thread_limit(int threads, const std::function<void()>& fn) {
+  threads = std::max(1, std::min(threads, thread_count()));
+  const int previous = t_thread_limit;
+  t_thread_limit = threads;
+  struct Restore {
+    int previous;
+    ~Restore() { t_thread_limit = previous; }
+  } restore{previous};
+#ifdef WG_PARALLEL_STD_THREADS
+  fn();  // parallel_for reads the limit through thread_count()
+#else
+  tbb::task_arena arena(threads);
+  arena.execute(fn);
+#endif
+}
 
 void parallel_tasks(size_t n, size_t workers, const std::function<void(size_t)>& task) {
   workers = std::clamp<size_t>(workers, 1, std::max<size_t>(n, 1));

@@ -25,6 +25,11 @@ class ThreadLimit {
 /// machine's.
 int thread_count();
 
+/// @brief Runs `fn` on this thread with every parallel_for inside it (and thread_count())
+/// held to at most `threads` threads (≥ 1), whatever the global limit: for work that runs
+/// beside another thread's, so that the two do not ask for more cores than there are.
+void with_thread_limit(int threads, const std::function<void()>& fn);
+
 /// @brief Calls `body(begin, end)` over [0, n) in chunks of `grain`, in parallel.
 void parallel_for(size_t n, size_t grain, const std::function<void(size_t, size_t)>& body);
 

@@ -294,16 +294,17 @@ struct RowFluxes {
   }
 };
 
-/// One forward-Euler stage, fused: out = qs + divergence of G(q) (average = false), or
-/// ½ q0 + ½ (qs + divergence of G(q)); fluid cells only. The fluxes are made row by row and
+/// One forward-Euler stage, fused: out = qs + divergence of G(q) (keep = 0), or
+/// keep·q0 + (1 − keep)·(qs + divergence of G(q)); fluid cells only. The fluxes are made row by row and
 /// used at once, never stored whole (the transport is bound by memory traffic): each slab of
 /// layers keeps the z fluxes of its current layer's bottom and top, each row the y fluxes of
 /// its bottom and top. A face's flux is the same number whichever cell or slab computes it, so
 /// what leaves one cell enters its neighbour exactly. Records the open sides' fluxes.
 template <Limiter L>
-void stage(const Setup& st, const double* q, const Inflows& in, const double* q0, const double* qs, double* out, bool average,
+void stage(const Setup& st, const double* q, const Inflows& in, const double* q0, const double* qs, double* out, double keep,
            SideFluxes& sides) {
   const GridShape& s = st.s;
+  const double rest = 1.0 - keep;
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   const size_t layer = size_t(nx) * size_t(ny);
   const RowFluxes<L> rows{st, q, in, nx, ny, nz, layer};
@@ -331,7 +332,7 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
           if (!st.fluid(c)) continue;
           const double net = (gx[size_t(i)] - gx[size_t(i) + 1]) + (gy_bottom[size_t(i)] - gy_top[size_t(i)]) + (gzb[i] - gzt[i]);
           const double value = qs[c] + net * inv_m;
-          out[c] = average ? 0.5 * q0[c] + 0.5 * value : value;
+          out[c] = keep != 0.0 ? keep * q0[c] + rest * value : value;
         }
         gy_bottom.swap(gy_top);
       }
@@ -342,13 +343,13 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
   });
 }
 
-void stage(const Setup& st, const double* q, const Inflows& in, const double* q0, const double* qs, double* out, bool average,
+void stage(const Setup& st, const double* q, const Inflows& in, const double* q0, const double* qs, double* out, double keep,
            SideFluxes& sides) {
   switch (st.limiter) {
-    case Limiter::Koren: return stage<Limiter::Koren>(st, q, in, q0, qs, out, average, sides);
-    case Limiter::MonotonizedCentral: return stage<Limiter::MonotonizedCentral>(st, q, in, q0, qs, out, average, sides);
-    case Limiter::VanLeer: return stage<Limiter::VanLeer>(st, q, in, q0, qs, out, average, sides);
-    case Limiter::Minmod: return stage<Limiter::Minmod>(st, q, in, q0, qs, out, average, sides);
+    case Limiter::Koren: return stage<Limiter::Koren>(st, q, in, q0, qs, out, keep, sides);
+    case Limiter::MonotonizedCentral: return stage<Limiter::MonotonizedCentral>(st, q, in, q0, qs, out, keep, sides);
+    case Limiter::VanLeer: return stage<Limiter::VanLeer>(st, q, in, q0, qs, out, keep, sides);
+    case Limiter::Minmod: return stage<Limiter::Minmod>(st, q, in, q0, qs, out, keep, sides);
   }
 }
 
@@ -365,12 +366,17 @@ double boundary_mass(const Setup& st, const SideFluxes& b) {
 /// The buffers of one call, reused field after field.
 struct Work {
   SideFluxes sides;
-  std::vector<double> q1;     // the first stage; its solid cells stay 0
-  std::vector<double> clean;  // the field with its solid cells read as 0 (only with solids)
+  std::vector<double> q1, q2;  // the inner stages, in turn; their solid cells stay 0
+  std::vector<double> clean;   // the field with its solid cells read as 0 (only with solids)
 };
 
-/// One SSP-RK2 step of one field; returns the boundary mass.
-double step(const Setup& st, ScalarField& field, const InflowValue& inflow, Work& w) {
+/// One step of one field by SSP-RK(s, 2), s = `stages` ≥ 2 (Spiteri & Ruuth 2002's optimal
+/// second-order family): s − 1 forward-Euler stages, each over the step's fluxes `st` (made for
+/// dt / (s − 1)), then u ← u₀/s + (s − 1)/s · (u_{s−1} + L(u_{s−1})). Every stage is a forward
+/// Euler step of Courant C / (s − 1), and the result a convex combination of them, so the
+/// positivity bound of one stage holds for a step of Courant (s − 1)·kAdvectCourantLimit; s = 2
+/// is Heun's SSP-RK2. Returns the boundary mass: (s − 1)/s times the stages' sum.
+double step(const Setup& st, ScalarField& field, const InflowValue& inflow, int stages, Work& w) {
   WG_CHECK_MSG(field.shape.nx == st.s.nx && field.shape.ny == st.s.ny && field.shape.nz == st.s.nz &&
                    field.v.size() == st.s.cells(),
                "advect: field {}x{}x{} does not match the grid {}x{}x{}", field.shape.nx, field.shape.ny,
@@ -385,12 +391,21 @@ double step(const Setup& st, ScalarField& field, const InflowValue& inflow, Work
     });
     src = w.clean.data();
   }
-  stage(st, src, in, src, src, w.q1.data(), false, w.sides);  // stage 1: q1 = q + L(q)
-  const double b0 = boundary_mass(st, w.sides);
-  // stage 2: q = ½ q + ½ (q1 + L(q1)), in place (each cell reads only its own q)
-  stage(st, w.q1.data(), in, src, w.q1.data(), q, true, w.sides);
-  const double b1 = boundary_mass(st, w.sides);
-  return 0.5 * b0 + 0.5 * b1;
+  const double share = double(stages - 1) / double(stages);
+  double mass = 0.0;
+  // stages 1 … s − 1: u_i = u_{i−1} + L(u_{i−1}), in q1 and q2 by turns
+  const double* prev = src;
+  double* bufs[2] = {w.q1.data(), w.q2.data()};
+  for (int i = 1; i < stages; ++i) {
+    double* next = bufs[(i - 1) % 2];
+    stage(st, prev, in, src, prev, next, 0.0, w.sides);
+    mass += share * boundary_mass(st, w.sides);
+    prev = next;
+  }
+  // the last: u = u₀/s + (s − 1)/s · (u_{s−1} + L(u_{s−1})), in place (each cell reads only its own q)
+  stage(st, prev, in, src, prev, q, 1.0 / double(stages), w.sides);
+  mass += share * boundary_mass(st, w.sides);
+  return mass;
 }
 
 }  // namespace
@@ -421,25 +436,46 @@ int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double 
   return std::max(1, int(std::ceil(c / kAdvectCourantLimit)));
 }
 
-std::vector<std::vector<double>> advect_substepped(std::span<const AdvectField> fields, const FaceVelocity& vel,
-                                                   const AdvectDomain& domain, double dt, int substeps) {
+namespace {
+
+// `substeps` steps of SSP-RK(stages, 2) of dt / substeps each
+std::vector<std::vector<double>> advect_steps(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain,
+                                              double dt, int substeps, int stages) {
   WG_CHECK_MSG(substeps >= 1, "advect: {} sub-steps", substeps);
+  WG_CHECK_MSG(stages >= 2, "advect: {} stages", stages);
   std::vector<std::vector<double>> mass(size_t(substeps), std::vector<double>(fields.size(), 0.0));
   const double h = dt / substeps;
   if (fields.empty() || h == 0.0) {
     check_inputs(vel, domain, h);
     return mass;
   }
-  const Setup st = make_setup(vel, domain, h);
+  const Setup st = make_setup(vel, domain, stages == 2 ? h : h / double(stages - 1));
   const size_t xs = st.px ? 0 : size_t(st.s.nz) * size_t(st.s.ny), zs = st.pz ? 0 : size_t(st.s.ny) * size_t(st.s.nx);
   Work w{{std::vector<double>(xs), std::vector<double>(xs), std::vector<double>(zs), std::vector<double>(zs)},
-         std::vector<double>(st.s.cells(), 0.0), std::vector<double>(st.solid ? st.s.cells() : 0)};
+         std::vector<double>(st.s.cells(), 0.0), std::vector<double>(stages > 2 ? st.s.cells() : 0, 0.0),
+         std::vector<double>(st.solid ? st.s.cells() : 0)};
   for (int sub = 0; sub < substeps; ++sub)
     for (size_t f = 0; f < fields.size(); ++f) {
       WG_CHECK_MSG(fields[f].q != nullptr, "advect: field {} is null", f);
-      mass[size_t(sub)][f] = step(st, *fields[f].q, fields[f].inflow, w);
+      mass[size_t(sub)][f] = step(st, *fields[f].q, fields[f].inflow, stages, w);
     }
   return mass;
+}
+
+}  // namespace
+
+int advect_stages(const FaceVelocity& vel, const AdvectDomain& domain, double dt) {
+  return ssp_stages(max_courant(vel, domain, dt));
+}
+
+std::vector<double> advect_ssp(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain, double dt,
+                               int stages) {
+  return advect_steps(fields, vel, domain, dt, 1, stages)[0];
+}
+
+std::vector<std::vector<double>> advect_substepped(std::span<const AdvectField> fields, const FaceVelocity& vel,
+                                                   const AdvectDomain& domain, double dt, int substeps) {
+  return advect_steps(fields, vel, domain, dt, substeps, 2);
 }
 
 std::vector<double> advect(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain,

@@ -7,13 +7,16 @@
 //
 // Scheme: unsplit MUSCL — each face takes a limited upwind-biased reconstruction of its upwind
 // cell along the face normal (Koren's limiter on the third-order κ = 1/3 value by default) —
-// stepped by SSP-RK2 (Heun; Shu & Osher 1988), every stage from the previous stage's whole
-// state, no dimensional splitting. Second order in time, second to third in space where
+// stepped by SSP-RK2 (Heun; Shu & Osher 1988) or, for a longer step, by SSP-RK(s, 2) with s
+// stages (Spiteri & Ruuth 2002; `advect_ssp`, what the weather model uses), every stage from the
+// previous stage's whole state, no dimensional splitting. Second order in time, second to third in space where
 // smooth (first at extrema, where the limiter clips), positive-definite and, in a flow with
 // discrete ∇·(ρ₀u) = 0, bounded by the field's old extremes (a uniform field stays uniform to
 // round-off) while every cell's Courant number (below) is within kAdvectCourantLimit.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <span>
 #include <vector>
@@ -73,6 +76,16 @@ double max_courant(const FaceVelocity& vel, const AdvectDomain& domain, double d
 /// @brief The number of equal sub-steps of dt that keep max_courant ≤ kAdvectCourantLimit (≥ 1).
 int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double dt);
 
+/// @brief The stages s of the SSP-RK(s, 2) step (`advect_ssp`) that keep a step of Courant
+/// number `courant` (max_courant over the whole step) within the positivity bound: each of
+/// its forward-Euler stages has Courant courant / (s − 1) ≤ kAdvectCourantLimit; at least 2.
+inline int ssp_stages(double courant) {
+  return std::max(2, int(std::ceil(courant / kAdvectCourantLimit)) + 1);
+}
+
+/// @brief ssp_stages of the step dt in `vel`.
+int advect_stages(const FaceVelocity& vel, const AdvectDomain& domain, double dt);
+
 /// @brief Advances q by dt in the face velocities `vel` (m/s; the staggered layout of
 /// FaceVelocity), in place. Faces touching a solid cell and the top and bottom walls carry
 /// nothing whatever `vel` holds there; with Periodic x the face i = nx is the face i = 0 (its
@@ -98,6 +111,15 @@ std::vector<double> advect(std::span<const AdvectField> fields, const FaceVeloci
 /// The same bytes as as many calls of `advect` above.
 std::vector<std::vector<double>> advect_substepped(std::span<const AdvectField> fields, const FaceVelocity& vel,
                                                    const AdvectDomain& domain, double dt, int substeps);
+
+/// @brief One step dt of the fields by SSP-RK(s, 2), s = `stages` ≥ 2 (Spiteri & Ruuth 2002):
+/// s − 1 forward-Euler stages of dt / (s − 1), the last combined with the start as
+/// u₀/s + (s − 1)/s · (u_{s−1} + L(u_{s−1})). Second order in time; positive (and bounded)
+/// for max_courant(dt) ≤ (s − 1)·kAdvectCourantLimit, so a step of Courant C costs
+/// ssp_stages(C) ≈ 2C + 1 stages where Heun sub-stepped to the same bound costs 2·⌈2C⌉.
+/// stages = 2 is `advect` (the same bytes). Element f is field f's boundary mass.
+std::vector<double> advect_ssp(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain, double dt,
+                               int stages);
 
 /// @brief Σ ρ₀_cell(j) · q · dx³ over the fluid cells, summed in index order (k, j, i), kg.
 double total_mass(const ScalarField& q, const AdvectDomain& domain);

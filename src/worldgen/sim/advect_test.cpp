@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <span>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -200,7 +202,9 @@ TEST(Advect, UniformFieldStaysUniform) {
   std::printf("[ uniform      ] 200 steps: max |q/q0 - 1| = %.2e\n", dev);
 }
 
-void expect_box_stays_within_bounds(const FaceVelocity& v, const BaseState& b, const GridShape& s, Limiter lim, double dt) {
+/// The box of ones after 200 steps: its extremes (stages = 2: `advect`, else `advect_ssp`).
+std::pair<double, double> box_extremes(const FaceVelocity& v, const BaseState& b, const GridShape& s, Limiter lim, double dt,
+                                       int stages = 2, double* final_max = nullptr) {
   AdvectDomain d{&b};
   d.limiter = lim;
   ScalarField q(s, 0.0);
@@ -209,13 +213,26 @@ void expect_box_stays_within_bounds(const FaceVelocity& v, const BaseState& b, c
       for (int i = s.nx / 3; i < 2 * s.nx / 3; ++i) q.at(i, j, k) = 1.0;
   double lo = 0.0, hi = 1.0;
   for (int n = 0; n < 200; ++n) {
-    advect(q, v, d, dt);
+    if (stages == 2) {
+      advect(q, v, d, dt);
+    } else {
+      const AdvectField one{&q, {}};
+      advect_ssp(std::span<const AdvectField>(&one, 1), v, d, dt, stages);
+    }
     lo = std::min(lo, *std::min_element(q.v.begin(), q.v.end()));
     hi = std::max(hi, *std::max_element(q.v.begin(), q.v.end()));
   }
+  if (final_max) *final_max = *std::max_element(q.v.begin(), q.v.end());
+  return {lo, hi};
+}
+
+void expect_box_stays_within_bounds(const FaceVelocity& v, const BaseState& b, const GridShape& s, Limiter lim, double dt,
+                                    int stages = 2) {
+  double last = 0.0;
+  const auto [lo, hi] = box_extremes(v, b, s, lim, dt, stages, &last);
   EXPECT_GE(lo, -1e-15);
   EXPECT_LE(hi, 1.0 + 1e-12);
-  EXPECT_GT(*std::max_element(q.v.begin(), q.v.end()), 0.1);  // it did move and not vanish
+  EXPECT_GT(last, 0.1);  // it did move and not vanish
 }
 
 TEST(Advect, BoxOfOnesStaysWithinZeroAndOneAtTheCourantLimit) {
@@ -235,8 +252,9 @@ TEST(Advect, BoxOfOnesStaysWithinZeroAndOneAtTheCourantLimit) {
 }
 
 /// L1 error relative to the L1 norm after one period of a Gaussian (σ = L/10) carried by the
-/// uniform wind (2, 0, 1) across an N × 1 × N periodic square, at C = 0.45.
-double gaussian_period_error(int N, Limiter lim) {
+/// uniform wind (2, 0, 1) across an N × 1 × N periodic square, at Courant C (`advect`, or
+/// `advect_ssp` with the given stages).
+double gaussian_period_error(int N, Limiter lim, double C = 0.45, int stages = 2) {
   const double L = 1000.0, dx = L / N, sigma = L / 10.0;
   const GridShape s = shape_of(N, 1, N, dx);
   const BaseState b = boussinesq_base(s);
@@ -244,7 +262,7 @@ double gaussian_period_error(int N, Limiter lim) {
   std::fill(v.u.begin(), v.u.end(), 2.0);
   std::fill(v.w.begin(), v.w.end(), 1.0);
   const double T = L / 1.0;  // x travels 2L, z travels L
-  const int steps = int(std::ceil(T * 3.0 / (0.45 * dx)));
+  const int steps = int(std::ceil(T * 3.0 / (C * dx)));
   const double dt = T / steps;
   ScalarField q(s), q0(s);
   for (int k = 0; k < N; ++k)
@@ -254,7 +272,11 @@ double gaussian_period_error(int N, Limiter lim) {
     }
   AdvectDomain d{&b};
   d.limiter = lim;
-  for (int n = 0; n < steps; ++n) advect(q, v, d, dt);
+  const AdvectField one{&q, {}};
+  for (int n = 0; n < steps; ++n) {
+    if (stages == 2) advect(q, v, d, dt);
+    else advect_ssp(std::span<const AdvectField>(&one, 1), v, d, dt, stages);
+  }
   double err = 0.0, norm = 0.0;
   for (size_t c = 0; c < q.v.size(); ++c) {
     err += std::abs(q.v[c] - q0.v[c]);
@@ -280,6 +302,89 @@ TEST(Advect, GaussianInAUniformWindConvergesAtSecondOrder) {
     EXPECT_GE(e32 / e64, c.factor) << c.name;
     EXPECT_GE(e64 / e128, std::max(c.factor, 3.0)) << c.name;
   }
+}
+
+TEST(Advect, SspStagesFollowTheCourantNumber) {
+  // each of the s − 1 forward-Euler stages within kAdvectCourantLimit = 0.5
+  EXPECT_EQ(ssp_stages(0.0), 2);
+  EXPECT_EQ(ssp_stages(0.5), 2);
+  EXPECT_EQ(ssp_stages(0.51), 3);
+  EXPECT_EQ(ssp_stages(1.0), 3);
+  EXPECT_EQ(ssp_stages(1.2), 4);
+  EXPECT_EQ(ssp_stages(2.6), 7);
+  const GridShape s = shape_of(8, 6, 5, 10.0);
+  const BaseState bq = boussinesq_base(s);
+  FaceVelocity v(s);
+  std::fill(v.u.begin(), v.u.end(), 3.0);
+  AdvectDomain d{&bq};
+  EXPECT_EQ(advect_stages(v, d, 2.5), 3);  // C = 0.75
+}
+
+TEST(Advect, SspWithTwoStagesIsHeunsStep) {
+  const BaseState b = anelastic_base(kBox);
+  FaceVelocity v = solenoidal_velocity(kBox, b, 17);
+  AdvectDomain d{&b};
+  d.x = Lateral::Open;
+  scale(v, 0.45 / max_courant(v, d, 2.0));
+  ScalarField a = random_field(kBox, 7, 0.0, 1.0), a1 = a;
+  const InflowValue ia = [](Side, int j) { return 0.3 + 0.01 * j; };
+  const AdvectField one[] = {{&a, ia}};
+  const double m = advect_ssp(one, v, d, 2.0, 2)[0];
+  EXPECT_EQ(m, advect(a1, v, d, 2.0, ia));
+  EXPECT_EQ(std::memcmp(a.v.data(), a1.v.data(), a.v.size() * sizeof(double)), 0);
+}
+
+TEST(Advect, SspStepsStayWithinBoundsUpToTheirCourantLimit) {
+  // s stages carry a step of Courant (s − 1)·0.5 within [0, 1]; the same wind at 1.6 times
+  // that bound undershoots, so the bound is what keeps the box positive
+  const BaseState b = anelastic_base(kBox);
+  const BaseState bq = boussinesq_base(kBox);
+  const double dt = 10.0;
+  for (int stages : {3, 4, 6}) {
+    const double limit = (stages - 1) * kAdvectCourantLimit;
+    FaceVelocity v = solenoidal_velocity(kBox, b, 13);
+    AdvectDomain d{&b};
+    scale(v, limit / max_courant(v, d, dt));
+    expect_box_stays_within_bounds(v, b, kBox, Limiter::Koren, dt, stages);
+    FaceVelocity diag(kBox);
+    std::fill(diag.u.begin(), diag.u.end(), 0.6 * limit * kBox.dx / dt);
+    std::fill(diag.w.begin(), diag.w.end(), 0.4 * limit * kBox.dx / dt);
+    expect_box_stays_within_bounds(diag, bq, kBox, Limiter::Koren, dt, stages);
+    scale(diag, 1.6);
+    EXPECT_LT(box_extremes(diag, bq, kBox, Limiter::Koren, dt, stages).first, -1e-6) << stages;
+  }
+}
+
+TEST(Advect, SspConservesMassAndClosesTheOpenSidesBudget) {
+  const BaseState b = anelastic_base(kBox);
+  FaceVelocity v = solenoidal_velocity(kBox, b, 18);
+  AdvectDomain d{&b};
+  d.x = d.z = Lateral::Open;
+  const double dt = 10.0;
+  scale(v, 1.4 / max_courant(v, d, dt));  // four stages
+  ScalarField q = random_field(kBox, 8, 0.001, 0.02);
+  const double m0 = mass_of(q, b);
+  double in = 0.0;
+  const AdvectField one[] = {{&q, [](Side, int j) { return 0.005 + 0.001 * j; }}};
+  for (int n = 0; n < 50; ++n) in += advect_ssp(one, v, d, dt, 4)[0];
+  EXPECT_LE(std::abs(mass_of(q, b) - (m0 + in)) / m0, 1e-12);
+  EXPECT_NE(in, 0.0);
+  EXPECT_GE(*std::min_element(q.v.begin(), q.v.end()), 0.0);
+}
+
+TEST(Advect, SspGaussianConvergesAtSecondOrderAtTwiceTheCourantNumber) {
+  // three stages at C = 0.9 (what Heun needs two sub-steps, four stages, for): second order,
+  // and within 25 % of Heun's error at C = 0.45 (4.36e-2 against 3.69e-2 at N = 64: the
+  // longer step's time error)
+  const double e32 = gaussian_period_error(32, Limiter::Koren, 0.9, 3), e64 = gaussian_period_error(64, Limiter::Koren, 0.9, 3),
+               e128 = gaussian_period_error(128, Limiter::Koren, 0.9, 3);
+  const double heun64 = gaussian_period_error(64, Limiter::Koren);
+  std::printf("[ accuracy     ] SSP-RK(3,2) at C = 0.9: L1 %.3e / %.3e / %.3e at N = 32 / 64 / 128, factors %.2f, %.2f (Heun at 0.45: %.3e)\n",
+              e32, e64, e128, e32 / e64, e64 / e128, heun64);
+  EXPECT_LT(e64, 0.05);
+  EXPECT_GE(e32 / e64, 3.0);
+  EXPECT_GE(e64 / e128, 3.0);
+  EXPECT_LT(e64, 1.25 * heun64);
 }
 
 TEST(Advect, FirstInflowStepCarriesTheClosedFormMass) {

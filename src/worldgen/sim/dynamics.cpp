@@ -36,6 +36,13 @@ BaseState hydrostatic_base(const GridShape& s, const std::function<double(double
 
 namespace {
 
+// where a point falls along one axis of a lattice: the two points around it and the weight of
+// the upper one
+struct Axis {
+  int lo, hi;
+  double f;
+};
+
 // trilinear sample of a lattice of values at integer positions (fi, fj, fk) ∈ [0, n) per axis,
 // the lattice's point (0,0,0) at world offset `off` (in cells); periodic axes wrap, others clamp
 struct Lattice {
@@ -44,37 +51,45 @@ struct Lattice {
   double off[3];
   bool wrap[3];
   double at(int i, int j, int k) const { return (*v)[(size_t(k) * size_t(n[1]) + size_t(j)) * size_t(n[0]) + size_t(i)]; }
-  double sample(const double q[3]) const {
-    int lo[3], hi[3];
-    double f[3];
-    for (int a = 0; a < 3; ++a) {
-      double x = q[a] - off[a];
-      if (wrap[a]) {
-        // the lattice repeats every n[a] − 1 points when its first and last coincide (faces),
-        // every n[a] for cell-type lattices: the caller sets n to the period
-        const double period = double(n[a]);
+  [[gnu::always_inline]] Axis axis(double q, int a) const {
+    double x = q - off[a];
+    if (wrap[a]) {
+      // the lattice repeats every n[a] − 1 points when its first and last coincide (faces),
+      // every n[a] for cell-type lattices: the caller sets n to the period. Inside one period
+      // fmod is the identity, so it is skipped there.
+      const double period = double(n[a]);
+      if (!(x >= 0.0 && x < period)) {
         x = std::fmod(x, period);
         if (x < 0) x += period;
-        const int i0 = int(std::floor(x));
-        f[a] = x - i0;
-        lo[a] = i0 % n[a];
-        hi[a] = (i0 + 1) % n[a];
-      } else {
-        x = std::clamp(x, 0.0, double(n[a] - 1));
-        const int i0 = std::min(int(std::floor(x)), n[a] - 1);
-        f[a] = x - i0;
-        lo[a] = i0;
-        hi[a] = std::min(i0 + 1, n[a] - 1);
       }
+      const int i0 = int(x);  // x ≥ 0 here: truncation is the floor
+      return {i0 % n[a], (i0 + 1) % n[a], x - i0};
     }
+    x = std::clamp(x, 0.0, double(n[a] - 1));
+    const int i0 = std::min(int(x), n[a] - 1);
+    return {i0, std::min(i0 + 1, n[a] - 1), x - i0};
+  }
+  // the eight corners' weights in the order c = 0 … 7 (bit 0: x upper, bit 1: y, bit 2: z),
+  // each (w_x · w_y) · w_z, summed in that order
+  [[gnu::always_inline]] double trilinear(const Axis& ax, const Axis& ay, const Axis& az) const {
+    const double* d = v->data();
+    const size_t n0 = size_t(n[0]), n1 = size_t(n[1]);
+    const size_t r00 = (size_t(az.lo) * n1 + size_t(ay.lo)) * n0, r10 = (size_t(az.lo) * n1 + size_t(ay.hi)) * n0;
+    const size_t r01 = (size_t(az.hi) * n1 + size_t(ay.lo)) * n0, r11 = (size_t(az.hi) * n1 + size_t(ay.hi)) * n0;
+    const size_t i0 = size_t(ax.lo), i1 = size_t(ax.hi);
+    const double x0 = 1 - ax.f, x1 = ax.f, y0 = 1 - ay.f, y1 = ay.f, z0 = 1 - az.f, z1 = az.f;
     double r = 0.0;
-    for (int c = 0; c < 8; ++c) {
-      const int i = (c & 1) ? hi[0] : lo[0], j = (c & 2) ? hi[1] : lo[1], k = (c & 4) ? hi[2] : lo[2];
-      const double w = ((c & 1) ? f[0] : 1 - f[0]) * ((c & 2) ? f[1] : 1 - f[1]) * ((c & 4) ? f[2] : 1 - f[2]);
-      r += w * at(i, j, k);
-    }
+    r += x0 * y0 * z0 * d[r00 + i0];
+    r += x1 * y0 * z0 * d[r00 + i1];
+    r += x0 * y1 * z0 * d[r10 + i0];
+    r += x1 * y1 * z0 * d[r10 + i1];
+    r += x0 * y0 * z1 * d[r01 + i0];
+    r += x1 * y0 * z1 * d[r01 + i1];
+    r += x0 * y1 * z1 * d[r11 + i0];
+    r += x1 * y1 * z1 * d[r11 + i1];
     return r;
   }
+  double sample(const double q[3]) const { return trilinear(axis(q[0], 0), axis(q[1], 1), axis(q[2], 2)); }
   // the lattice's value at (i + ½·hx, j + ½·hy, k + ½·hz) in its own points, wrapped or
   // clamped as sample() does: the mean of the 2, 4 or 8 points around it. A face centre lies
   // at such a point of every lattice, so the wind there needs no general interpolation.
@@ -125,7 +140,9 @@ struct Lattices {
   }
   Vec3d at(const GridShape& s, const Vec3d& p) const {
     const double q[3] = {(p.x - s.origin.x) / s.dx, (p.y - s.origin.y) / s.dx, (p.z - s.origin.z) / s.dx};
-    return {lu.sample(q), lv.sample(q), lw.sample(q)};
+    // per axis, two lattices sit at cell centres (offset ½) and share where q falls
+    const Axis xh = lv.axis(q[0], 0), yh = lu.axis(q[1], 1), zh = lu.axis(q[2], 2);
+    return {lu.trilinear(lu.axis(q[0], 0), yh, zh), lv.trilinear(xh, lv.axis(q[1], 1), zh), lw.trilinear(xh, yh, lw.axis(q[2], 2))};
   }
 };
 

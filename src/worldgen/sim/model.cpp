@@ -214,20 +214,23 @@ StepStats Model::step(double dt) {
       const int ny = m_shape.ny;
       af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
     }
+    // one SSP-RK(s, 2) step with as many stages as keep each within the positivity bound
     const double courant = max_courant(u_n, m_domain, dt);
-    const int n = std::max(1, int(std::ceil(courant / kAdvectCourantLimit)));
-    st.advect_substeps = n;
-    st.courant = courant / n;
-    for (const std::vector<double>& in : advect_substepped(af, u_n, m_domain, dt, n))
-      for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
+    st.advect_stages = ssp_stages(courant);
+    st.courant = courant;
+    const std::vector<double> in = advect_ssp(af, u_n, m_domain, dt, st.advect_stages);
+    for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
     st.seconds_transport = since(t1);
     t1 = Clock::now();
     st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain);
     st.seconds_physics = since(t1);
     st.sediment_substeps = st.micro.sediment_substeps;
   };
+  // the projection (one thread: HYPRE's) and the scalars beside it on the other threads, so
+  // that the two never ask for more cores than the run has
   std::future<void> beside;
-  if (wg::thread_count() >= 2) beside = std::async(std::launch::async, scalars);
+  if (const int threads = wg::thread_count(); threads >= 2)
+    beside = std::async(std::launch::async, [&scalars, threads] { wg::with_thread_limit(threads - 1, scalars); });
   t0 = Clock::now();
   ProjectionStats ps;
   try {

@@ -43,8 +43,10 @@ struct StepStats {
   int projection_iterations = 0;
   bool projection_converged = true;
   double max_divergence = 0;
-  int advect_substeps = 0, sediment_substeps = 0;
-  double max_wind = 0, courant = 0;
+  int advect_stages = 0;  ///< the scalars' SSP-RK(s, 2) stages this step (ssp_stages of its Courant number)
+  int sediment_substeps = 0;
+  double max_wind = 0;
+  double courant = 0;  ///< the scalars' Courant number over the whole step (max_courant)
   MicrophysicsStats micro;
   double seconds_wind = 0, seconds_projection = 0, seconds_transport = 0, seconds_physics = 0;  ///< wall time per phase
 };
