@@ -105,6 +105,7 @@ struct Setup {
   const uint8_t* solid = nullptr;  // null: no solid cells
   bool px = true, pz = true;       // periodic x, z
   Limiter limiter = Limiter::Koren;
+  bool skip_zero_rows = true;
   std::vector<double> fx, fy, fz;   // mass flux over dt per face, kg, FaceVelocity layout; 0 where closed
   std::vector<uint8_t> ox, oy, oz;  // per face: bit 0 the cell behind L is there, bit 1 the one beyond R
   std::vector<double> inv_mass;     // 1 / (ρ₀_cell dx³) per row
@@ -142,6 +143,7 @@ Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
   st.px = d.x == Lateral::Periodic;
   st.pz = d.z == Lateral::Periodic;
   st.limiter = d.limiter;
+  st.skip_zero_rows = d.skip_zero_rows;
   st.fx.assign(vel.u.size(), 0.0);
   st.fy.assign(vel.v.size(), 0.0);
   st.fz.assign(vel.w.size(), 0.0);
@@ -308,21 +310,60 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   const size_t layer = size_t(nx) * size_t(ny);
   const RowFluxes<L> rows{st, q, in, nx, ny, nz, layer};
+  // Rows of zeros carry nothing: a face whose two cells (and, on an open side, whose inflow
+  // value) are 0 has the flux 0 exactly — the upwind cell's value is 0 and its limited slope
+  // too, since with q = q_ahead every limiter's slope is 0 — so it is set rather than computed.
+  // Cloud water and rain are 0 in most of the box, a tracer in the other masses'.
+  std::vector<uint8_t> live(size_t(ny) * size_t(nz), 0);  // per row (k·ny + j): any value ≠ 0
+  parallel_for(size_t(nz), 1, [&](size_t k0, size_t k1) {
+    for (size_t r = k0 * size_t(ny); r < k1 * size_t(ny); ++r) {
+      const double* v = q + r * size_t(nx);
+      uint8_t any = st.skip_zero_rows ? 0 : 1;
+      for (int i = 0; i < nx; ++i) any |= uint8_t(v[i] != 0.0);
+      live[r] = any;
+    }
+  });
+  std::array<std::vector<uint8_t>, 4> inflow;  // per open side and row j: its inflow value ≠ 0
+  for (int sd = 0; sd < 4; ++sd) {
+    inflow[size_t(sd)].assign(size_t(ny), 0);
+    for (int j = 0; j < ny; ++j) inflow[size_t(sd)][size_t(j)] = uint8_t(in.side[size_t(sd)][size_t(j)] != 0.0);
+  }
+  const auto live_row = [&](int j, int k) { return live[size_t(k) * size_t(ny) + size_t(j)] != 0; };
+  const auto x_live = [&](int j, int k) {
+    return live_row(j, k) || (!st.px && (inflow[0][size_t(j)] || inflow[1][size_t(j)]));
+  };
+  const auto y_live = [&](int jf, int k) {  // the walls jf = 0 and jf = ny carry nothing anyway
+    return (jf > 0 && live_row(jf - 1, k)) || (jf < ny && live_row(jf, k));
+  };
+  const auto z_live = [&](int kk, int j) {
+    const Stencil t = stencil(kk, nz, st.pz);
+    if ((t.L >= 0 && live_row(j, t.L)) || (t.R >= 0 && live_row(j, t.R))) return true;
+    return !st.pz && ((kk == 0 && inflow[2][size_t(j)]) || (kk == nz && inflow[3][size_t(j)]));
+  };
   // slabs of several layers, so that few z faces are computed twice (once by each slab)
   parallel_for(size_t(nz), std::max<size_t>(1, size_t(nz) / 16), [&](size_t k0, size_t k1) {
     const size_t n = size_t(nx);
     std::vector<double> pad(n + 4, 0.0), gx(n + 1), gy_bottom(n), gy_top(n), gz_bottom(layer), gz_top(layer);
-    for (int j = 0; j < ny; ++j) rows.z(int(k0), j, &gz_bottom[size_t(j) * size_t(nx)]);
+    const auto z_row = [&](int kk, int j, double* G) {
+      if (z_live(kk, j)) rows.z(kk, j, G);
+      else std::fill_n(G, n, 0.0);
+    };
+    const auto y_row = [&](int jf, int k, double* G) {
+      if (y_live(jf, k)) rows.y(jf, k, G);
+      else std::fill_n(G, n, 0.0);
+    };
+    for (int j = 0; j < ny; ++j) z_row(int(k0), j, &gz_bottom[size_t(j) * size_t(nx)]);
     for (int k = int(k0); k < int(k1); ++k) {
-      for (int j = 0; j < ny; ++j) rows.z(k + 1, j, &gz_top[size_t(j) * size_t(nx)]);
-      rows.y(0, k, gy_bottom.data());
+      for (int j = 0; j < ny; ++j) z_row(k + 1, j, &gz_top[size_t(j) * size_t(nx)]);
+      y_row(0, k, gy_bottom.data());
       for (int j = 0; j < ny; ++j) {
-        rows.x(j, k, pad, gx.data());
+        if (x_live(j, k)) rows.x(j, k, pad, gx.data());
+        else std::fill(gx.begin(), gx.end(), 0.0);
         if (!st.px) {
           sides.x0[size_t(k) * size_t(ny) + size_t(j)] = gx[0];
           sides.x1[size_t(k) * size_t(ny) + size_t(j)] = gx[size_t(nx)];
         }
-        rows.y(j + 1, k, gy_top.data());
+        y_row(j + 1, k, gy_top.data());
         const double inv_m = st.inv_mass[size_t(j)];
         const double* gzb = &gz_bottom[size_t(j) * size_t(nx)];
         const double* gzt = &gz_top[size_t(j) * size_t(nx)];

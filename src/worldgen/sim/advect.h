@@ -51,6 +51,11 @@ struct AdvectDomain {
   Lateral x = Lateral::Periodic;     ///< the x sides (i = 0 and i = nx)
   Lateral z = Lateral::Periodic;     ///< the z sides (k = 0 and k = nz)
   Limiter limiter = Limiter::Koren;
+  /// Faces whose two cells are 0 (and, on an open side, whose inflow value is 0) are given the
+  /// flux 0 without computing it, a row of faces at a time: the same values (such a face's
+  /// flux is 0 with every limiter), much faster for cloud water and rain, which are 0 in most
+  /// of the box. Off only to check that.
+  bool skip_zero_rows = true;
 };
 
 /// @brief One transported field and its inflow values on open sides.

@@ -387,6 +387,42 @@ TEST(Advect, SspGaussianConvergesAtSecondOrderAtTwiceTheCourantNumber) {
   EXPECT_LT(e64, 1.25 * heun64);
 }
 
+TEST(Advect, RowsOfZerosSkippedGiveTheSameBytes) {
+  // a small blob in a box of zeros, an inflow on some rows of three open sides and solids:
+  // the faces left out (their cells all 0) must give what computing them gives, bit for bit
+  const BaseState b = anelastic_base(kBox);
+  FaceVelocity v = solenoidal_velocity(kBox, b, 19, {NodeBox{3, 0, 3, 7, 5, 7}});
+  SolidMask solid(kBox);
+  for (int k = 3; k < 7; ++k)
+    for (int j = 0; j < 5; ++j)
+      for (int i = 3; i < 7; ++i) solid.solid[kBox.index(i, j, k)] = 1;
+  AdvectDomain d{&b, &solid};
+  d.x = d.z = Lateral::Open;
+  scale(v, 0.3 / max_courant(v, d, 4.0));
+  const InflowValue in = [](Side side, int j) { return side != Side::ZMax && j >= 10 && j < 12 ? 0.004 : 0.0; };
+  for (int stages : {2, 4}) {
+    ScalarField q(kBox, 0.0);
+    for (int k = 12; k < 15; ++k)
+      for (int j = 6; j < 9; ++j)
+        for (int i = 14; i < 18; ++i) q.at(i, j, k) = 0.01 * (1 + (i + j + k) % 3);
+    ScalarField full = q;
+    AdvectDomain every = d;
+    every.skip_zero_rows = false;
+    const AdvectField a[] = {{&q, in}}, c[] = {{&full, in}};
+    double ma = 0.0, mc = 0.0;
+    for (int n = 0; n < 8; ++n) {
+      ma += advect_ssp(a, v, d, 4.0, stages)[0];
+      mc += advect_ssp(c, v, every, 4.0, stages)[0];
+    }
+    EXPECT_EQ(ma, mc) << stages;
+    EXPECT_NE(ma, 0.0) << stages;
+    EXPECT_EQ(std::memcmp(q.v.data(), full.v.data(), q.v.size() * sizeof(double)), 0) << stages;
+    size_t zeros = 0;
+    for (double x : q.v) zeros += x == 0.0;
+    EXPECT_GT(zeros, q.v.size() / 4) << stages;  // there were rows to skip
+  }
+}
+
 TEST(Advect, FirstInflowStepCarriesTheClosedFormMass) {
   // an empty box in a uniform wind +x: in one step ρ₀ q_in u dt dx² enters through each face of the
   // x = 0 side, nothing leaves (the front moves two cells at most)

@@ -245,8 +245,14 @@ StepStats Model::step(double dt) {
   st.projection_iterations = ps.iterations;
   st.projection_converged = ps.converged;
   st.max_divergence = ps.max_divergence;
+  // a NaN anywhere makes max_wind NaN (std::max would pass over it), so that the caller's
+  // stability check sees it before the next step samples the wind there
   for (auto* f : {&wind.u, &wind.v, &wind.w})
-    for (double x : *f) st.max_wind = std::max(st.max_wind, std::fabs(x));
+    for (double x : *f) {
+      const double a = std::fabs(x);
+      if (!(a <= st.max_wind)) st.max_wind = std::isnan(a) ? a : std::max(st.max_wind, a);
+      if (std::isnan(st.max_wind)) break;
+    }
   return st;
 }
 

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <cstring>
 
@@ -154,6 +155,18 @@ TEST(Model, SameStateWithOneAndTwoThreads) {
   const std::vector<double> one = run(1), two = run(2);
   ASSERT_EQ(one.size(), two.size());
   EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
+}
+
+TEST(Model, ANonFiniteWindIsReportedNotPassedOver) {
+  // one NaN θ makes the buoyancy, then the pressure solve, then the wind NaN: the step's
+  // max_wind must say so (the simulation's stability check reads it before the next step)
+  ModelSetup set;
+  set.shape = {12, 10, 6, 100.0, Vec3d(0.0)};
+  Model m(set);
+  m.start();
+  EXPECT_TRUE(std::isfinite(m.step(2.0).max_wind));
+  m.moist.theta.at(6, 5, 3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(m.step(2.0).max_wind));
 }
 
 }  // namespace
