@@ -55,10 +55,10 @@ def run(cell, duration, interval, threads):
           f"{r['steps']} steps for {r['simulated_seconds']:g} s simulated, {threads} threads")
     print(f"  {per_min:.2f} s per simulated minute (steps only; {r['seconds']:.1f} s wall with setup and output), "
           f"{r['cell_updates_per_second'] / 1e6:.3f} M cell updates/s")
-    # the scalars (transport, physics) run beside the projection with two threads or more,
-    # so the phases' sum exceeds the step time there
+    # the transport runs beside the projection with two threads or more (the moist physics
+    # after both), so the phases' sum exceeds the step time there
     print("  phases, ms per step: " + ", ".join(f"{k} {v / r['steps'] * 1e3:.0f}" for k, v in ph.items()) +
-          f" (sum {total / r['steps'] * 1e3:.0f}, step {r['step_seconds'] / r['steps'] * 1e3:.0f}: transport and physics run beside the projection)")
+          f" (sum {total / r['steps'] * 1e3:.0f}, step {r['step_seconds'] / r['steps'] * 1e3:.0f}: the transport runs beside the projection)")
     print(f"  pressure solver: {sum(iters) / max(len(iters), 1):.1f} iterations a step")
     print(f"  one simulated hour: {per_min * 60:.0f} s (target < 60 s at 250 m); max water drift {r['max_water_drift']:.1e}")
     return per_min
@@ -67,7 +67,8 @@ def run(cell, duration, interval, threads):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, default=0)
-    ap.add_argument("--target-minutes", type=float, default=5.0, help="simulated minutes at 250 m cells")
+    ap.add_argument("--target-minutes", type=float, default=60.0,
+                    help="simulated minutes at 250 m cells (the target is a whole hour: its winds, and so its steps, grow as the front develops)")
     a = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores")
     run(500.0, 1800.0, 300.0, a.threads)

@@ -221,10 +221,6 @@ StepStats Model::step(double dt) {
     const std::vector<double> in = advect_ssp(af, u_n, m_domain, dt, st.advect_stages);
     for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
     st.seconds_transport = since(t1);
-    t1 = Clock::now();
-    st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain);
-    st.seconds_physics = since(t1);
-    st.sediment_substeps = st.micro.sediment_substeps;
   };
   // the projection (one thread: HYPRE's) and the scalars beside it on the other threads, so
   // that the two never ask for more cores than the run has
@@ -242,6 +238,12 @@ StepStats Model::step(double dt) {
   st.seconds_projection = since(t0);
   if (beside.valid()) beside.get();
   else scalars();
+  // the moist physics after both, on every thread (beside the solve it would lengthen the
+  // scalars' side, which is the longer one at 250 m cells)
+  t0 = Clock::now();
+  st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain);
+  st.seconds_physics = since(t0);
+  st.sediment_substeps = st.micro.sediment_substeps;
   st.projection_iterations = ps.iterations;
   st.projection_converged = ps.converged;
   st.max_divergence = ps.max_divergence;
