@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include <worldgen/core/error.h>
 #include <worldgen/core/parallel.h>
@@ -477,29 +478,61 @@ int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double 
   return std::max(1, int(std::ceil(c / kAdvectCourantLimit)));
 }
 
+struct AdvectStep::Impl {
+  Setup st;
+  int stages = 2;
+  bool empty = false;                // dt = 0: nothing moves
+  mutable std::vector<Work> slots;  // per slot, allocated at its first use
+};
+
+AdvectStep::AdvectStep(const FaceVelocity& vel, const AdvectDomain& domain, double dt, int stages, int slots)
+    : m(std::make_unique<Impl>()) {
+  WG_CHECK_MSG(stages >= 2, "advect: {} stages", stages);
+  WG_CHECK_MSG(slots >= 1, "advect: {} slots", slots);
+  m->stages = stages;
+  if (dt == 0.0) {
+    check_inputs(vel, domain, dt);
+    m->empty = true;
+    return;
+  }
+  m->st = make_setup(vel, domain, stages == 2 ? dt : dt / double(stages - 1));
+  m->slots.resize(size_t(slots));
+}
+
+AdvectStep::~AdvectStep() = default;
+
+double AdvectStep::run(const AdvectField& field, int slot) const {
+  WG_CHECK_MSG(field.q != nullptr, "advect: a null field");
+  if (m->empty) return 0.0;
+  WG_CHECK_MSG(slot >= 0 && size_t(slot) < m->slots.size(), "advect: slot {} of {}", slot, m->slots.size());
+  const Setup& st = m->st;
+  Work& w = m->slots[size_t(slot)];
+  if (w.q1.empty()) {
+    const size_t xs = st.px ? 0 : size_t(st.s.nz) * size_t(st.s.ny), zs = st.pz ? 0 : size_t(st.s.ny) * size_t(st.s.nx);
+    w.sides = {std::vector<double>(xs), std::vector<double>(xs), std::vector<double>(zs), std::vector<double>(zs)};
+    w.q1.assign(st.s.cells(), 0.0);
+    w.q2.assign(m->stages > 2 ? st.s.cells() : 0, 0.0);
+    w.clean.assign(st.solid ? st.s.cells() : 0, 0.0);
+  }
+  return step(st, *field.q, field.inflow, m->stages, w);
+}
+
 namespace {
 
 // `substeps` steps of SSP-RK(stages, 2) of dt / substeps each
 std::vector<std::vector<double>> advect_steps(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain,
                                               double dt, int substeps, int stages) {
   WG_CHECK_MSG(substeps >= 1, "advect: {} sub-steps", substeps);
-  WG_CHECK_MSG(stages >= 2, "advect: {} stages", stages);
   std::vector<std::vector<double>> mass(size_t(substeps), std::vector<double>(fields.size(), 0.0));
   const double h = dt / substeps;
   if (fields.empty() || h == 0.0) {
+    WG_CHECK_MSG(stages >= 2, "advect: {} stages", stages);
     check_inputs(vel, domain, h);
     return mass;
   }
-  const Setup st = make_setup(vel, domain, stages == 2 ? h : h / double(stages - 1));
-  const size_t xs = st.px ? 0 : size_t(st.s.nz) * size_t(st.s.ny), zs = st.pz ? 0 : size_t(st.s.ny) * size_t(st.s.nx);
-  Work w{{std::vector<double>(xs), std::vector<double>(xs), std::vector<double>(zs), std::vector<double>(zs)},
-         std::vector<double>(st.s.cells(), 0.0), std::vector<double>(stages > 2 ? st.s.cells() : 0, 0.0),
-         std::vector<double>(st.solid ? st.s.cells() : 0)};
+  const AdvectStep one(vel, domain, h, stages);
   for (int sub = 0; sub < substeps; ++sub)
-    for (size_t f = 0; f < fields.size(); ++f) {
-      WG_CHECK_MSG(fields[f].q != nullptr, "advect: field {} is null", f);
-      mass[size_t(sub)][f] = step(st, *fields[f].q, fields[f].inflow, stages, w);
-    }
+    for (size_t f = 0; f < fields.size(); ++f) mass[size_t(sub)][f] = one.run(fields[f]);
   return mass;
 }
 

@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -125,6 +126,25 @@ std::vector<std::vector<double>> advect_substepped(std::span<const AdvectField> 
 /// stages = 2 is `advect` (the same bytes). Element f is field f's boundary mass.
 std::vector<double> advect_ssp(std::span<const AdvectField> fields, const FaceVelocity& vel, const AdvectDomain& domain, double dt,
                                int stages);
+
+/// @brief One SSP-RK(s, 2) step of dt in `vel` (what `advect_ssp` does), its mass fluxes made
+/// once, in parallel, by the constructor; then `run` advances one field at a time. Calls for
+/// different fields may run on different threads at once, each with its own `slot` in
+/// [0, slots) (the stage buffers, about 24 bytes a cell, allocated at a slot's first use): so
+/// the fields can be shared out between threads as they come free, each field's bytes the
+/// same whichever thread moves it. `run` returns the field's boundary mass.
+class AdvectStep {
+ public:
+  AdvectStep(const FaceVelocity& vel, const AdvectDomain& domain, double dt, int stages, int slots = 1);
+  ~AdvectStep();
+  AdvectStep(const AdvectStep&) = delete;
+  AdvectStep& operator=(const AdvectStep&) = delete;
+  double run(const AdvectField& field, int slot = 0) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m;
+};
 
 /// @brief Σ ρ₀_cell(j) · q · dx³ over the fluid cells, summed in index order (k, j, i), kg.
 double total_mass(const ScalarField& q, const AdvectDomain& domain);

@@ -13,6 +13,8 @@
 #include <cstring>
 #include <limits>
 #include <span>
+#include <atomic>
+#include <thread>
 #include <utility>
 
 #include <gtest/gtest.h>
@@ -421,6 +423,35 @@ TEST(Advect, RowsOfZerosSkippedGiveTheSameBytes) {
     for (double x : q.v) zeros += x == 0.0;
     EXPECT_GT(zeros, q.v.size() / 4) << stages;  // there were rows to skip
   }
+}
+
+TEST(Advect, AStepSharedOutBetweenThreadsGivesTheSameBytes) {
+  // six fields taken in turn by two threads from one AdvectStep (as the weather model shares
+  // them out beside its pressure solve) against advect_ssp moving them all on one
+  const BaseState b = anelastic_base(kBox);
+  FaceVelocity v = solenoidal_velocity(kBox, b, 20);
+  AdvectDomain d{&b};
+  d.x = Lateral::Open;
+  scale(v, 1.2 / max_courant(v, d, 2.0));
+  std::vector<ScalarField> mine, theirs;
+  for (uint64_t f = 0; f < 6; ++f) mine.push_back(random_field(kBox, 30 + f, 0.0, 1.0));
+  theirs = mine;
+  const InflowValue in = [](Side, int j) { return 0.02 * j; };
+  std::vector<AdvectField> a, c;
+  for (size_t f = 0; f < 6; ++f) a.push_back({&mine[f], in}), c.push_back({&theirs[f], in});
+  const std::vector<double> expect = advect_ssp(c, v, d, 2.0, 4);
+  const AdvectStep step(v, d, 2.0, 4, 2);
+  std::vector<double> got(6, 0.0);
+  std::atomic<size_t> next{0};
+  const auto take = [&](int slot) {
+    for (size_t f = next++; f < 6; f = next++) got[f] = step.run(a[f], slot);
+  };
+  std::thread other(take, 1);
+  take(0);
+  other.join();
+  EXPECT_EQ(got, expect);
+  for (size_t f = 0; f < 6; ++f) EXPECT_EQ(std::memcmp(mine[f].v.data(), theirs[f].v.data(), mine[f].v.size() * sizeof(double)), 0) << f;
+  EXPECT_THROW(step.run(a[0], 2), std::exception);  // a slot it does not have
 }
 
 TEST(Advect, FirstInflowStepCarriesTheClosedFormMass) {

@@ -199,11 +199,24 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
 }
 
 void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, const std::vector<double>& theta_v_bar, double dt,
-                  const Constants& k) {
+                  const Constants& k, const FaceVelocity* displacing) {
   const GridShape& g = u.shape;
+  // θ where the step's vertical motion takes it: θ − Δt·v_c·∂θ/∂y (centred, one-sided beside a
+  // wall or solid), v_c the cell's mean of its two y faces in `displacing`
+  const auto theta_at = [&](int i, int j, int kk) {
+    const size_t c = g.index(i, j, kk);
+    const double th = s.theta.v[c];
+    if (!displacing) return th;
+    const bool below = j > 0 && !solid.at(i, j - 1, kk), above = j + 1 < g.ny && !solid.at(i, j + 1, kk);
+    if (!below && !above) return th;
+    const double lo = below ? s.theta.v[g.index(i, j - 1, kk)] : th, hi = above ? s.theta.v[g.index(i, j + 1, kk)] : th;
+    const double dthdy = (hi - lo) / (double((below ? 1 : 0) + (above ? 1 : 0)) * g.dx);
+    const double vc = 0.5 * (displacing->v[displacing->iv(i, j, kk)] + displacing->v[displacing->iv(i, j + 1, kk)]);
+    return th - dt * vc * dthdy;
+  };
   const auto B = [&](int i, int j, int kk) {
     const size_t c = g.index(i, j, kk);
-    const double tv = s.theta.v[c] * (1.0 + 0.61 * s.qv.v[c]), tb = theta_v_bar[size_t(j)];
+    const double tv = theta_at(i, j, kk) * (1.0 + 0.61 * s.qv.v[c]), tb = theta_v_bar[size_t(j)];
     return k.g * (tv - tb) / tb - k.g * (s.qc.v[c] + s.qr.v[c]);
   };
   wg::parallel_for(size_t(g.nz), 1, [&](size_t k0, size_t k1) {

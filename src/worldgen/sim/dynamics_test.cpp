@@ -109,5 +109,32 @@ TEST(Dynamics, BuoyancyFromWarmthAndFromLoading) {
   EXPECT_NEAR(w.v[w.iv(0, 3, 0)], -0.5 * k.g * 0.001, 1e-12);
 }
 
+TEST(Dynamics, BuoyancyActsOnTheDisplacedTheta) {
+  // θ = 300 + 0.004·y (Γ = 4 K/km) and a cell-centred upward wind of 2 m/s: over dt = 5 s the
+  // air each face sees has come up 10 m, so its θ is θ − 10·Γ = θ − 0.04 K (centred
+  // differences are exact on a line); the bottom and top cells take their one-sided gradient
+  const GridShape s{1, 6, 1, 100.0, Vec3d(0.0)};
+  const SolidMask solid(s);
+  const Constants k;
+  MoistState m(s);
+  for (int j = 0; j < s.ny; ++j) m.theta.v[size_t(j)] = 300.0 + 0.004 * (j + 0.5) * s.dx;
+  FaceVelocity uw(s);
+  for (int j = 0; j <= s.ny; ++j) uw.v[uw.iv(0, j, 0)] = 2.0;
+  std::vector<double> bar(6);
+  for (int j = 0; j < s.ny; ++j) bar[size_t(j)] = 300.0 + 0.004 * (j + 0.5) * s.dx;  // no perturbation …
+  FaceVelocity u(s);
+  const double dt = 5.0;
+  add_buoyancy(u, m, solid, bar, dt, k, &uw);
+  for (int j = 1; j < s.ny; ++j) {
+    // … so the buoyancy is the displacement's alone: g·(−0.04)/θ̄ averaged over the two cells
+    const double b = 0.5 * (k.g * -0.04 / bar[size_t(j - 1)] + k.g * -0.04 / bar[size_t(j)]);
+    EXPECT_NEAR(u.v[u.iv(0, j, 0)], dt * b, 1e-12) << j;
+  }
+  // without a displacing wind, none
+  FaceVelocity still(s);
+  add_buoyancy(still, m, solid, bar, dt, k);
+  for (double v : still.v) EXPECT_NEAR(v, 0.0, 1e-15);
+}
+
 }  // namespace
 }  // namespace wg::sim

@@ -1,6 +1,7 @@
 #include <worldgen/sim/model.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -200,44 +201,62 @@ StepStats Model::step(double dt) {
   const FaceVelocity u_n = wind;  // the scalars' wind: the step's starting one
   auto t0 = Clock::now();
   advect_velocity(wind, m_lateral, dt);
-  add_buoyancy(wind, moist, m_solid, m_theta_v_bar, dt, m_k);
+  add_buoyancy(wind, moist, m_solid, m_theta_v_bar, dt, m_k, &u_n);  // on θ displaced by uⁿ: forward–backward (decision 67)
   if (m_lateral == Lateral::Open) set_open_faces(wind, m_wind0);
   st.seconds_wind = since(t0);
-  // from here the wind and the scalars touch disjoint state
-  const auto scalars = [&] {
-    auto t1 = Clock::now();
-    std::vector<ScalarField*> fields = {&moist.theta, &moist.qv, &moist.qc, &moist.qr};
-    for (auto& t : tracers) fields.push_back(&t);
-    std::vector<AdvectField> af;
-    for (size_t f = 0; f < fields.size(); ++f) {
-      const std::vector<double>* prof = &m_inflow[f];
-      const int ny = m_shape.ny;
-      af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
-    }
-    // one SSP-RK(s, 2) step with as many stages as keep each within the positivity bound
-    const double courant = max_courant(u_n, m_domain, dt);
-    st.advect_stages = ssp_stages(courant);
-    st.courant = courant;
-    const std::vector<double> in = advect_ssp(af, u_n, m_domain, dt, st.advect_stages);
-    for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
-    st.seconds_transport = since(t1);
+  // from here the wind and the scalars touch disjoint state. The scalars: one SSP-RK(s, 2)
+  // step in uⁿ with as many stages as keep each within the positivity bound, its mass fluxes
+  // made once on every thread; the fields are then moved one by one, by the threads beside
+  // the projection and, once it is done, by the projection's thread too (whichever takes a
+  // field, its bytes are the same)
+  t0 = Clock::now();
+  std::vector<ScalarField*> fields = {&moist.theta, &moist.qv, &moist.qc, &moist.qr};
+  for (auto& t : tracers) fields.push_back(&t);
+  std::vector<AdvectField> af;
+  for (size_t f = 0; f < fields.size(); ++f) {
+    const std::vector<double>* prof = &m_inflow[f];
+    const int ny = m_shape.ny;
+    af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
+  }
+  st.courant = max_courant(u_n, m_domain, dt);
+  st.advect_stages = ssp_stages(st.courant);
+  const AdvectStep transport(u_n, m_domain, dt, st.advect_stages, 2);
+  std::vector<double> in(af.size(), 0.0);
+  std::atomic<size_t> next{0};
+  const auto move_fields = [&](int slot) {
+    for (size_t f = next++; f < af.size(); f = next++) in[f] = transport.run(af[f], slot);
   };
-  // the projection (one thread: HYPRE's) and the scalars beside it on the other threads, so
+  double transport_seconds = since(t0);
+  // the projection (one thread: HYPRE's) and the fields beside it on the other threads, so
   // that the two never ask for more cores than the run has
-  std::future<void> beside;
+  std::future<double> beside;
   if (const int threads = wg::thread_count(); threads >= 2)
-    beside = std::async(std::launch::async, [&scalars, threads] { wg::with_thread_limit(threads - 1, scalars); });
+    beside = std::async(std::launch::async, [&move_fields, &since, threads] {
+      const auto t1 = Clock::now();
+      wg::with_thread_limit(threads - 1, [&] { move_fields(0); });
+      return since(t1);
+    });
   t0 = Clock::now();
   ProjectionStats ps;
   try {
     ps = m_projection->project(wind);
   } catch (...) {
+    next = af.size();  // no field starts after this
     if (beside.valid()) beside.wait();
     throw;
   }
   st.seconds_projection = since(t0);
-  if (beside.valid()) beside.get();
-  else scalars();
+  t0 = Clock::now();
+  if (beside.valid()) {
+    wg::with_thread_limit(1, [&] { move_fields(1); });  // the fields not taken yet
+    transport_seconds += since(t0);
+    transport_seconds += beside.get();
+  } else {
+    move_fields(0);
+    transport_seconds += since(t0);
+  }
+  for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
+  st.seconds_transport = transport_seconds;
   // the moist physics after both, on every thread (beside the solve it would lengthen the
   // scalars' side, which is the longer one at 250 m cells)
   t0 = Clock::now();

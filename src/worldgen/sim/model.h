@@ -1,13 +1,15 @@
 // The weather model (SPEC.md §7a): anelastic dynamics and warm-rain microphysics on one
 // staggered grid, stepped deterministically. One step from the state (uⁿ, scalarsⁿ):
 //   the wind: 1. advected by itself (semi-Lagrangian), 2. buoyancy from scalarsⁿ on the
-//   vertical faces, 3. the pressure projection (∇·(ρ₀u) = 0, walls and solids closed) → uⁿ⁺¹;
+//   vertical faces, θ taken where uⁿ's vertical motion carries it over the step (so that the
+//   wind–θ coupling is forward–backward for gravity waves), 3. the pressure projection (∇·(ρ₀u) = 0, walls and solids closed) → uⁿ⁺¹;
 //   the scalars: 4. θ, q_v, q_c, q_r and the masses' tracers moved in flux form by uⁿ (the
-//   last projection's wind, divergence-free; sub-stepped to the Courant limit), 5. the moist
+//   last projection's wind, divergence-free; SSP-RK(s, 2) with s for the Courant limit), 5. the moist
 //   physics (rain production, evaporation, adjustment, sedimentation) → scalarsⁿ⁺¹.
-// 1–3 and 4–5 read only the step's starting state, so the scalars run beside the pressure
-// solve (HYPRE is one thread) where two threads are allowed (docs/decisions.md 59); the
-// result is the same either way. start() projects the initial wind.
+// 1–3 and 4 read only the step's starting state, so the scalars move beside the pressure
+// solve (HYPRE is one thread) where two threads are allowed, field by field, the solve's thread
+// taking the fields left when it is done (docs/decisions.md 59, 66); the result is the same
+// either way. start() projects the initial wind.
 // Water is kept in a budget: what is aloft, what was collected on the ground and what crossed
 // open sides sum to the initial water to round-off.
 #pragma once
@@ -48,7 +50,9 @@ struct StepStats {
   double max_wind = 0;
   double courant = 0;  ///< the scalars' Courant number over the whole step (max_courant)
   MicrophysicsStats micro;
-  double seconds_wind = 0, seconds_projection = 0, seconds_transport = 0, seconds_physics = 0;  ///< wall time per phase
+  /// wall time per phase; the transport's summed over the threads that moved fields (beside
+  /// the projection, and on its thread after it)
+  double seconds_wind = 0, seconds_projection = 0, seconds_transport = 0, seconds_physics = 0;
 };
 
 class Model {

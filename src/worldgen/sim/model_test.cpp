@@ -157,6 +157,35 @@ TEST(Model, SameStateWithOneAndTwoThreads) {
   EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
 }
 
+TEST(Model, GravityWavesDoNotGrowAtLongSteps) {
+  // a stable box (Γ = 10 K/km: N = √(g Γ / θ) ≈ 0.018 s⁻¹) with a warm bump, stepped at
+  // N·Δt ≈ 1: a forward–forward coupling of wind and θ amplifies each oscillation by
+  // √(1 + N²Δt²) a step (×1.4: ×10⁷ in 50 steps); forward–backward keeps it bounded
+  ModelSetup set;
+  set.shape = {32, 32, 1, 200.0, Vec3d(0.0)};
+  set.theta_bar = [](double y) { return 300.0 + 0.01 * y; };
+  Model m(set);
+  const GridShape& s = m.shape();
+  for (int j = 0; j < s.ny; ++j)
+    for (int i = 0; i < s.nx; ++i) {
+      const double x = (i + 0.5) * s.dx - 3200.0, y = (j + 0.5) * s.dx - 3200.0;
+      m.moist.theta.at(i, j, 0) += 0.5 * std::exp(-(x * x + y * y) / (2.0 * 600.0 * 600.0));
+    }
+  m.start();
+  const double N = std::sqrt(9.81 * 0.01 / 332.0), dt = 1.0 / N;
+  double early = 0.0, late = 0.0;
+  for (int step = 0; step < 100; ++step) {
+    const double w = m.step(dt).max_wind;
+    ASSERT_TRUE(std::isfinite(w));
+    (step < 50 ? early : late) = std::max(step < 50 ? early : late, w);
+  }
+  std::printf("[ gravity waves ] N·dt = 1: max wind %.3f m/s in steps 0–49, %.3f in 50–99\n", early, late);
+  // a 0.5 K bump 600 m wide: about √(g·Δθ/θ·σ) ≈ 0.3 m/s; forward–forward reached 134 m/s
+  EXPECT_GT(early, 0.05);  // it oscillates
+  EXPECT_LT(early, 1.0);
+  EXPECT_LT(late, early);
+}
+
 TEST(Model, ANonFiniteWindIsReportedNotPassedOver) {
   // one NaN θ makes the buoyancy, then the pressure solve, then the wind NaN: the step's
   // max_wind must say so (the simulation's stability check reads it before the next step)
