@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <future>
+#include <optional>
 #include <stdexcept>
 
 #include <worldgen/core/parallel.h>
@@ -206,10 +207,9 @@ StepStats Model::step(double dt) {
   st.seconds_wind = since(t0);
   // from here the wind and the scalars touch disjoint state. The scalars: one SSP-RK(s, 2)
   // step in uⁿ with as many stages as keep each within the positivity bound, its mass fluxes
-  // made once on every thread; the fields are then moved one by one, by the threads beside
-  // the projection and, once it is done, by the projection's thread too (whichever takes a
-  // field, its bytes are the same)
-  t0 = Clock::now();
+  // made once; the fields are then moved one by one, by the threads beside the projection
+  // and, once it is done, by the projection's thread too (whichever takes a field, its bytes
+  // are the same)
   std::vector<ScalarField*> fields = {&moist.theta, &moist.qv, &moist.qc, &moist.qr};
   for (auto& t : tracers) fields.push_back(&t);
   std::vector<AdvectField> af;
@@ -218,22 +218,37 @@ StepStats Model::step(double dt) {
     const int ny = m_shape.ny;
     af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
   }
-  st.courant = max_courant(u_n, m_domain, dt);
-  st.advect_stages = ssp_stages(st.courant);
-  const AdvectStep transport(u_n, m_domain, dt, st.advect_stages, 2);
+  std::optional<AdvectStep> transport;
+  const auto prepare = [&] {
+    st.courant = max_courant(u_n, m_domain, dt);
+    st.advect_stages = ssp_stages(st.courant);
+    transport.emplace(u_n, m_domain, dt, st.advect_stages, 2);
+  };
   std::vector<double> in(af.size(), 0.0);
   std::atomic<size_t> next{0};
   const auto move_fields = [&](int slot) {
-    for (size_t f = next++; f < af.size(); f = next++) in[f] = transport.run(af[f], slot);
+    for (size_t f = next++; f < af.size(); f = next++) in[f] = transport->run(af[f], slot);
   };
-  double transport_seconds = since(t0);
-  // the projection (one thread: HYPRE's) and the fields beside it on the other threads, so
-  // that the two never ask for more cores than the run has
+  double transport_seconds = 0.0;
+  // the projection (one thread: HYPRE's) and the transport beside it on the other threads, so
+  // that the two never ask for more cores than the run has; the projection's thread waits for
+  // the transport's fluxes (made beside it) before it takes fields
+  std::promise<void> prepared;
+  std::future<void> ready = prepared.get_future();
   std::future<double> beside;
   if (const int threads = wg::thread_count(); threads >= 2)
-    beside = std::async(std::launch::async, [&move_fields, &since, threads] {
+    beside = std::async(std::launch::async, [&, threads] {
       const auto t1 = Clock::now();
-      wg::with_thread_limit(threads - 1, [&] { move_fields(0); });
+      wg::with_thread_limit(threads - 1, [&] {
+        try {
+          prepare();
+        } catch (...) {
+          prepared.set_exception(std::current_exception());
+          throw;
+        }
+        prepared.set_value();
+        move_fields(0);
+      });
       return since(t1);
     });
   t0 = Clock::now();
@@ -248,12 +263,13 @@ StepStats Model::step(double dt) {
   st.seconds_projection = since(t0);
   t0 = Clock::now();
   if (beside.valid()) {
+    ready.get();
     wg::with_thread_limit(1, [&] { move_fields(1); });  // the fields not taken yet
-    transport_seconds += since(t0);
-    transport_seconds += beside.get();
+    transport_seconds = since(t0) + beside.get();
   } else {
+    prepare();
     move_fields(0);
-    transport_seconds += since(t0);
+    transport_seconds = since(t0);
   }
   for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
   st.seconds_transport = transport_seconds;
