@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <future>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -284,12 +285,13 @@ StepStats Model::step(double dt) {
   st.max_divergence = ps.max_divergence;
   // a NaN anywhere makes max_wind NaN (std::max would pass over it), so that the caller's
   // stability check sees it before the next step samples the wind there
+  bool finite = true;
   for (auto* f : {&wind.u, &wind.v, &wind.w})
     for (double x : *f) {
-      const double a = std::fabs(x);
-      if (!(a <= st.max_wind)) st.max_wind = std::isnan(a) ? a : std::max(st.max_wind, a);
-      if (std::isnan(st.max_wind)) break;
+      finite = finite && !std::isnan(x);
+      st.max_wind = std::max(st.max_wind, std::fabs(x));
     }
+  if (!finite) st.max_wind = std::numeric_limits<double>::quiet_NaN();
   return st;
 }
 
