@@ -112,6 +112,8 @@ def test_water_is_conserved_and_the_map_sums_to_the_water_removed(orographic):
     last = json.loads(logs[-1].read_text())
     collected = last["water"]["collected_kg"]
     assert collected > 0
+    # the cells' moist processes sub-step at most physics_time_step (2.5 s by default)
+    assert last["physics_substeps"] == math.ceil(last["dt"] / 2.5 - 1e-9)
     # the map is in mm: 1 kg on a cell² column is 1 / cell² mm; float32 pixels
     assert read_exr(out / "precipitation.exr").sum() * cell * cell == pytest.approx(collected, rel=1e-5)
     # and it grew by each frame's precipitated kg
@@ -341,6 +343,7 @@ BAD = [
     ("zero cell size", lambda d: d["simulation"].update(cell_size=0.0), "simulation.cell_size"),
     ("cells too big for the domain", lambda d: d["simulation"].update(cell_size=5000.0), "simulation.cell_size"),
     ("Courant number above 2", lambda d: d["simulation"].update(cfl=3.0), "simulation.cfl"),
+    ("negative physics step", lambda d: d["simulation"].update(physics_time_step=-1.0), "simulation.physics_time_step"),
     ("negative pressure tolerance", lambda d: d["simulation"].update(pressure_tolerance=-1e-6), "simulation.pressure_tolerance"),
     ("unknown boundary", lambda d: d["simulation"].update(lateral="closed"), "simulation.lateral"),
     ("misspelled key", lambda d: d["simulation"].update(duraton=60.0), "simulation.duraton"),

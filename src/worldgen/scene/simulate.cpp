@@ -129,6 +129,7 @@ Setup make_setup(const Scene& scene, const Progress& progress) {
   ms.constants = d.constants;
   ms.rain = d.rain;
   ms.pressure_tolerance = d.pressure_tolerance;
+  ms.physics_time_step = d.physics_time_step;
   for (const VolumeDesc* v : scene.insertion_order())
     if (v->kind == "air_mass") su.masses.push_back(v);
   ms.tracers = int(su.masses.size());
@@ -348,7 +349,7 @@ void write_precipitation(const fs::path& dir, const Scene& scene, const sim::Mod
 struct FrameLog {
   int frame = 0, steps = 0, iterations_max = 0;
   double time = 0, dt = 0, iterations_mean = 0, max_wind = 0, courant = 0, max_divergence = 0;
-  int advect_stages = 0, sediment_substeps = 0, unconverged = 0;
+  int advect_stages = 0, sediment_substeps = 0, physics_substeps = 0, unconverged = 0;
   double condensed = 0, rain_formed = 0, evaporated = 0, precipitated = 0;
   size_t rain_drops = 0;
 };
@@ -372,11 +373,12 @@ std::string frame_json(const FrameLog& f, const sim::Model& m) {
       "  \"water\": {{\"start_kg\": {:.17g}, \"vapour_kg\": {:.17g}, \"cloud_kg\": {:.17g}, \"rain_aloft_kg\": {:.17g}, "
       "\"collected_kg\": {:.17g}, \"net_inflow_kg\": {:.17g}, \"relative_drift\": {:.3e}}},\n"
       "  \"energy_J\": {:.17g},\n  \"max_wind\": {:.6g},\n  \"courant\": {:.4f},\n  \"max_divergence\": {:.3e},\n"
-      "  \"solver_iterations\": {{\"max\": {}, \"mean\": {:.1f}, \"unconverged_steps\": {}}},\n  \"advect_stages\": {},\n  \"sediment_substeps\": {},\n"
+      "  \"solver_iterations\": {{\"max\": {}, \"mean\": {:.1f}, \"unconverged_steps\": {}}},\n  \"advect_stages\": {},\n  \"sediment_substeps\": {},\n  \"physics_substeps\": {},\n"
       "  \"frame_kg\": {{\"condensed\": {:.9g}, \"rain_formed\": {:.9g}, \"evaporated\": {:.9g}, \"precipitated\": {:.9g}}},\n"
       "  \"rain_drops\": {}\n}}\n",
       f.frame, f.time, f.steps, f.dt, m.water_start(), vapour, cloud, rain, collected, m.water_in(), m.water_drift(), m.static_energy(),
-      f.max_wind, f.courant, f.max_divergence, f.iterations_max, f.iterations_mean, f.unconverged, f.advect_stages, f.sediment_substeps, f.condensed,
+      f.max_wind, f.courant, f.max_divergence, f.iterations_max, f.iterations_mean, f.unconverged, f.advect_stages, f.sediment_substeps, f.physics_substeps,
+      f.condensed,
       f.rain_formed, f.evaporated, f.precipitated, f.rain_drops);
 }
 
@@ -647,6 +649,7 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
       fl.max_divergence = std::max(fl.max_divergence, st.max_divergence);
       fl.advect_stages = std::max(fl.advect_stages, st.advect_stages);
       fl.sediment_substeps = std::max(fl.sediment_substeps, st.sediment_substeps);
+      fl.physics_substeps = std::max(fl.physics_substeps, st.micro.phase_substeps);
       fl.condensed += st.micro.condensed, fl.rain_formed += st.micro.rain_formed;
       fl.evaporated += st.micro.evaporated, fl.precipitated += st.micro.precipitated;
       rep.seconds_wind += st.seconds_wind, rep.seconds_projection += st.seconds_projection;

@@ -25,10 +25,13 @@ double total_water(const MoistState& s, const SolidMask& solid, const BaseState&
 }
 
 MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const BaseState& base, double dt,
-                                    std::vector<double>& precipitation, const Constants& kc, bool rain) {
+                                    std::vector<double>& precipitation, const Constants& kc, bool rain, double phase_step) {
   const GridShape& g = s.qv.shape;
   const double V = g.cell_volume(), lc = kc.Lv / kc.cp;
   MicrophysicsStats st;
+  const int n_phase = phase_step > 0.0 && dt > phase_step ? int(std::ceil(dt / phase_step - 1e-9)) : 1;
+  const double hp = dt / n_phase;
+  st.phase_substeps = n_phase;
   // per layer k (parallel: cells and columns are independent), summed in layer order after,
   // so the figures do not depend on the thread count
   struct Layer {
@@ -46,32 +49,42 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
           const size_t c = g.index(i, j, k);
           double qv = s.qv.v[c], qc = s.qc.v[c], qr = s.qr.v[c];
           double T = s.theta.v[c] * pi;
-          // autoconversion and accretion, implicit in q_r (DCMIP):
-          // q_c' = (q_c − Δt·0.001·max(q_c − 0.001, 0)) / (1 + Δt·2.2·q_r^0.875)
-          const double qc_new =
-              (qc - dt * std::max(0.001 * (qc - 0.001), 0.0)) / (1.0 + dt * 2.2 * std::pow(std::max(qr, 0.0), 0.875));
-          const double prod = rain ? std::clamp(qc - qc_new, 0.0, qc) : 0.0;
-          qc -= prod;
-          qr += prod;
-          L.rain_formed += rho * prod * V;
-          // rain evaporation: at most the rain there is and what saturates the air (linearised)
-          const double qvs = saturation_mixing_ratio(T, p);
-          if (qr > 0.0 && qv < qvs) {
-            const double d = T - 36.0, dqs = qvs * 17.27 * 237.0 / (d * d);
-            const double to_saturate = (qvs - qv) / (1.0 + lc * dqs);
-            const double ern = std::min({dt * rain_evaporation_rate(rho, qr, qv, qvs, p), qr, to_saturate});
-            qr -= ern;
-            qv += ern;
-            T -= lc * ern;
-            L.evaporated += rho * ern * V;
+          // the cell's processes in n equal sub-steps of hp (decision 68): rain grows by
+          // accreting cloud and evaporates as it goes, so one long step of either (each
+          // linearised in q_r) would under-state both. A sub-step that starts and ends with no
+          // cloud and no rain leaves the cell as it is, so the loop stops there.
+          for (int sub = 0; sub < n_phase; ++sub) {
+            // autoconversion and accretion, implicit in q_r (DCMIP):
+            // q_c' = (q_c − hp·0.001·max(q_c − 0.001, 0)) / (1 + hp·2.2·q_r^0.875)
+            if (rain && (qc > 0.001 || (qc > 0.0 && qr > 0.0))) {
+              const double qc_new = (qc - hp * std::max(0.001 * (qc - 0.001), 0.0)) / (1.0 + hp * 2.2 * std::pow(std::max(qr, 0.0), 0.875));
+              const double prod = std::clamp(qc - qc_new, 0.0, qc);
+              qc -= prod;
+              qr += prod;
+              L.rain_formed += rho * prod * V;
+            }
+            // rain evaporation: at most the rain there is and what saturates the air (linearised)
+            if (qr > 0.0) {
+              const double qvs = saturation_mixing_ratio(T, p);
+              if (qv < qvs) {
+                const double d = T - 36.0, dqs = qvs * 17.27 * 237.0 / (d * d);
+                const double to_saturate = (qvs - qv) / (1.0 + lc * dqs);
+                const double ern = std::min({hp * rain_evaporation_rate(rho, qr, qv, qvs, p), qr, to_saturate});
+                qr -= ern;
+                qv += ern;
+                T -= lc * ern;
+                L.evaporated += rho * ern * V;
+              }
+            }
+            // cloud: saturation adjustment to convergence
+            const double qv_before = qv;
+            const Adjusted a = saturation_adjustment(T, qv, qc, p, kc);
+            T = a.T;
+            qv = a.qv;
+            qc = a.qc;
+            L.condensed += rho * (qv_before - qv) * V;
+            if (qc == 0.0 && qr == 0.0) break;
           }
-          // cloud: saturation adjustment to convergence
-          const double qv_before = qv;
-          const Adjusted a = saturation_adjustment(T, qv, qc, p, kc);
-          T = a.T;
-          qv = a.qv;
-          qc = a.qc;
-          L.condensed += rho * (qv_before - qv) * V;
           s.qv.v[c] = qv;
           s.qc.v[c] = qc;
           s.qr.v[c] = qr;

@@ -6,7 +6,9 @@
 // in flux form: what leaves a cell enters the one below, and what meets the ground or a
 // solid cell is added to that column's precipitation. Every transfer is paired (what one
 // species loses another gains), so Σ ρ₀ (q_v + q_c + q_r) V + precipitation is conserved to
-// round-off, and T + (L_v/c_p) q_v is conserved by the phase changes.
+// round-off, and T + (L_v/c_p) q_v is conserved by the phase changes. The processes before
+// sedimentation may take several sub-steps in each cell (docs/decisions.md 68): at a 10 s step
+// one linearised step of each under-states the rain that reaches the ground by 6 %.
 #pragma once
 
 #include <vector>
@@ -27,14 +29,18 @@ struct MicrophysicsStats {
   double evaporated = 0;    ///< kg of rain evaporated
   double precipitated = 0;  ///< kg of rain that reached the ground this step
   int sediment_substeps = 0;
+  int phase_substeps = 0;   ///< sub-steps of the cell-local processes
 };
 
 /// @brief One step of the moist physics. `precipitation` holds, per ground column
 /// (i + k·nx), the kg of rain collected so far; it is added to.
 /// `rain` false: condensation and evaporation of cloud only (no rain forms: the reversible
-/// moist thermodynamics of Bryan & Fritsch's benchmark).
+/// moist thermodynamics of Bryan & Fritsch's benchmark). `phase_step` > 0: each cell's
+/// processes before sedimentation (rain production, evaporation, adjustment) take
+/// ⌈dt / phase_step⌉ equal sub-steps (docs/decisions.md 68); 0: one step of dt.
 MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const BaseState& base, double dt,
-                                    std::vector<double>& precipitation, const Constants& k = {}, bool rain = true);
+                                    std::vector<double>& precipitation, const Constants& k = {}, bool rain = true,
+                                    double phase_step = 0.0);
 
 /// @brief Σ ρ₀ (q_v + q_c + q_r) V over the fluid cells, kg, summed in a fixed order.
 double total_water(const MoistState& s, const SolidMask& solid, const BaseState& base);

@@ -5,6 +5,7 @@
 // reached inside a cell.
 #include <worldgen/sim/microphysics.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -154,6 +155,103 @@ TEST(Microphysics, UnsaturatedAirMakesNoCloudAndRainFallsOut) {
   // 2 km at ≥ 3 m/s: well within 2000 s; what is left aloft is the upwind tail only
   EXPECT_NEAR(p2[0], w_rain, 1e-3 * w_rain);
   EXPECT_GE(st.sediment_substeps, 1);
+}
+
+// ---- the cell's processes over a long step (decision 68) -----------------------------------
+// One cell at 1000 hPa, so tall (10⁷ m) that sedimentation takes ~1e-5 of its rain in 20 s:
+// the step is the cell's processes alone. The reference integrates SPEC §7a's rates as
+// ordinary differential equations with classical Runge–Kutta at 1 ms.
+
+struct OneCell {
+  GridShape g{1, 1, 1, 1e7, Vec3d(0.0)};
+  SolidMask solid{g};
+  BaseState b;
+  OneCell() {
+    b.p_cell = {100000.0};
+    b.exner_cell = {1.0};
+    b.rho_cell = {1.2};
+    b.rho_face = {1.2, 1.2};
+  }
+  MoistState run(double T, double qv, double qc, double qr, double dt, double phase_step) const {
+    MoistState s(g);
+    s.theta.v[0] = T, s.qv.v[0] = qv, s.qc.v[0] = qc, s.qr.v[0] = qr;
+    std::vector<double> precip(1, 0.0);
+    microphysics_step(s, solid, b, dt, precip, Constants{}, true, phase_step);
+    return s;
+  }
+};
+
+template <size_t N, typename F>
+std::array<double, N> rk4(std::array<double, N> y, double t_end, double h, F&& f) {
+  const auto axpy = [](const std::array<double, N>& a, double c, const std::array<double, N>& d) {
+    std::array<double, N> r;
+    for (size_t i = 0; i < N; ++i) r[i] = a[i] + c * d[i];
+    return r;
+  };
+  for (double t = 0.0; t < t_end - 1e-12; t += h) {
+    const auto k1 = f(y), k2 = f(axpy(y, 0.5 * h, k1)), k3 = f(axpy(y, 0.5 * h, k2)), k4 = f(axpy(y, h, k3));
+    for (size_t i = 0; i < N; ++i) y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  }
+  return y;
+}
+
+TEST(Microphysics, SubStepsFollowAccretionOverALongStep) {
+  // saturated air with cloud and a little rain: rain production moves cloud to rain and
+  // nothing else (the air stays saturated, T stays), dq_c/dt = −0.001·max(q_c − 0.001, 0) −
+  // 2.2·q_c·q_r^0.875 with q_r = q_r0 + q_c0 − q_c. Accretion feeds on the rain it makes, so
+  // one implicit step of 20 s with q_r held at its start value under-states it.
+  const OneCell cell;
+  const double T = 290.0, qv = saturation_mixing_ratio(T, 100000.0), qc0 = 0.003, qr0 = 0.0005, dt = 20.0;
+  const auto ref = rk4<1>({qc0}, dt, 1e-3, [&](const std::array<double, 1>& y) {
+    const double qc = y[0], qr = qr0 + qc0 - qc;
+    return std::array<double, 1>{-(0.001 * std::max(qc - 0.001, 0.0) + 2.2 * qc * std::pow(qr, 0.875))};
+  })[0];
+  const double formed = qc0 - ref;
+  ASSERT_GT(formed, 1e-4);  // a change well above the errors measured
+  const auto error = [&](double phase_step) { return std::fabs(cell.run(T, qv, qc0, qr0, dt, phase_step).qc.v[0] - ref) / formed; };
+  const double e1 = error(0.0), e8 = error(2.5), e16 = error(1.25);
+  EXPECT_GT(e1, 0.1);     // one step: over a tenth of the rain formed is missing
+  EXPECT_LT(e8, 0.25 * e1);
+  EXPECT_LT(e8, 0.03);    // 2.5 s sub-steps: within 3 % of the rain formed
+  // first order in the sub-step: halving it halves the error
+  EXPECT_NEAR(e8 / e16, 2.0, 0.3);
+  // the water moved is the water gained: q_c + q_r unchanged up to sedimentation's ~1e-5
+  const MoistState s = cell.run(T, qv, qc0, qr0, dt, 2.5);
+  EXPECT_NEAR(s.qc.v[0] + s.qr.v[0], qc0 + qr0, 1e-4 * (qc0 + qr0));
+  EXPECT_NEAR(s.qv.v[0], qv, 1e-12);
+}
+
+TEST(Microphysics, SubStepsFollowRainEvaporationOverALongStep) {
+  // rain falling into dry air: dq_r/dt = −E_r(ρ, q_r, q_v, q_vs(T)), q_v and T following
+  // (dq_v = −dq_r, dT = −(L_v/c_p)·dq_v). E_r falls as the air moistens and cools and as the
+  // rain thins, which one explicit step of 20 s at the starting rate does not see.
+  const OneCell cell;
+  const Constants k;
+  const double lc = k.Lv / k.cp, T0 = 293.0, qv0 = 0.004, qr0 = 0.001, dt = 20.0, p = 100000.0, rho = 1.2;
+  const auto ref = rk4<3>({qr0, qv0, T0}, dt, 1e-3, [&](const std::array<double, 3>& y) {
+    const double e = rain_evaporation_rate(rho, y[0], y[1], saturation_mixing_ratio(y[2], p), p);
+    return std::array<double, 3>{-e, e, -lc * e};
+  });
+  const double evaporated = qr0 - ref[0];
+  ASSERT_GT(evaporated, 1e-5);
+  const auto error = [&](double phase_step) { return std::fabs(cell.run(T0, qv0, 0.0, qr0, dt, phase_step).qr.v[0] - ref[0]) / evaporated; };
+  const double e1 = error(0.0), e8 = error(2.5), e16 = error(1.25);
+  EXPECT_LT(e8, 0.5 * e1);
+  EXPECT_NEAR(e8 / e16, 2.0, 0.3);
+  const MoistState s = cell.run(T0, qv0, 0.0, qr0, dt, 2.5);
+  EXPECT_NEAR(s.theta.v[0], ref[2], 0.03 * lc * evaporated);
+}
+
+TEST(Microphysics, OneSubStepIsTheStepItself) {
+  // phase_step 0, or one at least dt long, is one step of dt: the same bytes
+  const OneCell cell;
+  const double T = 290.0, qv = saturation_mixing_ratio(T, 100000.0);
+  for (double ps : {10.0, 25.0}) {
+    const MoistState a = cell.run(T, qv, 0.003, 0.0005, 10.0, 0.0), b = cell.run(T, qv, 0.003, 0.0005, 10.0, ps);
+    EXPECT_EQ(a.qc.v[0], b.qc.v[0]);
+    EXPECT_EQ(a.qr.v[0], b.qr.v[0]);
+    EXPECT_EQ(a.theta.v[0], b.theta.v[0]);
+  }
 }
 
 }  // namespace

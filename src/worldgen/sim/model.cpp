@@ -16,7 +16,8 @@
 namespace wg::sim {
 
 Model::Model(const ModelSetup& setup)
-    : wind(setup.shape), moist(setup.shape), m_shape(setup.shape), m_lateral(setup.lateral), m_k(setup.constants), m_rain(setup.rain) {
+    : wind(setup.shape), moist(setup.shape), m_shape(setup.shape), m_lateral(setup.lateral), m_k(setup.constants), m_rain(setup.rain),
+      m_physics_step(setup.physics_time_step) {
   m_solid = setup.solid.solid.empty() ? SolidMask(setup.shape) : setup.solid;
   m_base = hydrostatic_base(m_shape, setup.theta_bar, setup.surface_pressure, m_k, m_theta_row);
   for (int j = 0; j < m_shape.ny; ++j)
@@ -277,7 +278,7 @@ StepStats Model::step(double dt) {
   // the moist physics after both, on every thread (beside the solve it would lengthen the
   // scalars' side, which is the longer one at 250 m cells)
   t0 = Clock::now();
-  st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain);
+  st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain, m_physics_step);
   st.seconds_physics = since(t0);
   st.sediment_substeps = st.micro.sediment_substeps;
   st.projection_iterations = ps.iterations;

@@ -39,6 +39,9 @@ struct ModelSetup {
   /// the pressure solve stops where the root-mean-square divergence left in a cell,
   /// |Σ_f ±ρ₀_f u_f| / ρ₀, is below this (m/s), or at a relative residual of 1e-10; 0: the latter only
   double pressure_tolerance = 1e-5;
+  /// the longest sub-step (s) of each cell's rain production, evaporation and saturation
+  /// adjustment within a step (docs/decisions.md 68); 0: one step of Δt
+  double physics_time_step = 2.5;
 };
 
 struct StepStats {
@@ -101,6 +104,7 @@ class Model {
   BaseState m_base;
   Constants m_k;
   bool m_rain = true;
+  double m_physics_step = 2.5;
   std::vector<double> m_theta_row, m_theta_v_bar;
   std::unique_ptr<PressureProjection> m_projection;
   AdvectDomain m_domain;
