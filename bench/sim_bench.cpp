@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include <worldgen/sim/advect.h>
+#include <worldgen/sim/dynamics.h>
 #include <worldgen/sim/model.h>
 
 namespace {
@@ -70,6 +71,30 @@ void BM_AdvectOneField(benchmark::State& state) {
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(s.cells()));
 }
 BENCHMARK(BM_AdvectOneField)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// the wind's semi-Lagrangian step alone on the front's 250 m grid (120 × 36 × 128 cells, open
+// sides) in a sheared, turning wind of up to 16 m/s at a 10 s step (Courant about 0.6)
+void BM_AdvectVelocity(benchmark::State& state) {
+  const GridShape s{120, 36, 128, 250.0, wg::Vec3d(0.0)};
+  FaceVelocity v(s);
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i <= s.nx; ++i) {
+        const double y = (j + 0.5) / s.ny, x = double(i) / s.nx, z = (k + 0.5) / s.nz;
+        v.u[v.iu(i, j, k)] = 8.0 + 8.0 * y * std::sin(6.0 * z);
+        if (i < s.nx) v.w[v.iw(i, j, k)] = 3.0 * std::cos(5.0 * x + 2.0 * y);
+      }
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j <= s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) v.v[v.iv(i, j, k)] = 1.5 * std::sin(7.0 * i / s.nx) * std::sin(3.14159 * j / s.ny);
+  for (auto _ : state) {
+    FaceVelocity u = v;
+    advect_velocity(u, Lateral::Open, 10.0);
+    benchmark::DoNotOptimize(u.u.data());
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(v.u.size() + v.v.size() + v.w.size()));
+}
+BENCHMARK(BM_AdvectVelocity)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

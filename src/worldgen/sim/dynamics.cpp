@@ -89,7 +89,7 @@ struct Lattice {
     r += x1 * y1 * z1 * d[r11 + i1];
     return r;
   }
-  double sample(const double q[3]) const { return trilinear(axis(q[0], 0), axis(q[1], 1), axis(q[2], 2)); }
+  [[gnu::always_inline]] double sample(const double q[3]) const { return trilinear(axis(q[0], 0), axis(q[1], 1), axis(q[2], 2)); }
   // the lattice's value at (i + ½·hx, j + ½·hy, k + ½·hz) in its own points, wrapped or
   // clamped as sample() does: the mean of the 2, 4 or 8 points around it. A face centre lies
   // at such a point of every lattice, so the wind there needs no general interpolation.
@@ -140,6 +140,10 @@ struct Lattices {
   }
   Vec3d at(const GridShape& s, const Vec3d& p) const {
     const double q[3] = {(p.x - s.origin.x) / s.dx, (p.y - s.origin.y) / s.dx, (p.z - s.origin.z) / s.dx};
+    return at_cells(q);
+  }
+  // the wind at q, a position in cells from the grid's origin
+  [[gnu::always_inline]] Vec3d at_cells(const double q[3]) const {
     // per axis, two lattices sit at cell centres (offset ½) and share where q falls
     const Axis xh = lv.axis(q[0], 0), yh = lu.axis(q[1], 1), zh = lu.axis(q[2], 2);
     return {lu.trilinear(lu.axis(q[0], 0), yh, zh), lv.trilinear(xh, lv.axis(q[1], 1), zh), lw.trilinear(xh, yh, lw.axis(q[2], 2))};
@@ -162,14 +166,17 @@ Vec3d VelocitySampler::operator()(const Vec3d& p) const { return m->lattices.at(
 void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
   const GridShape& s = u.shape;
   const Lattices L(u, lateral);
-  // the midpoint backtrace from a face centre p whose wind is v1 (the face's own component
-  // and the means of the other two around it)
-  const auto trace = [&](const Vec3d& p, const Vec3d& v1) {
-    const Vec3d mid = p - v1 * (0.5 * dt);
-    return p - L.at(s, mid) * dt;
+  // the midpoint backtrace from a face centre q (in cells from the grid's origin) whose wind
+  // is v1 (the face's own component and the means of the other two around it): the wind
+  // at q − ½Δt·v1 carries the face's value from q − Δt·v(mid)
+  const double c = dt / s.dx, hc = 0.5 * dt / s.dx;
+  const auto sample_at_foot = [&](const Lattice& own, double qx, double qy, double qz, const Vec3d& v1) {
+    const double mid[3] = {qx - v1.x * hc, qy - v1.y * hc, qz - v1.z * hc};
+    const Vec3d vm = L.at_cells(mid);
+    const double foot[3] = {qx - vm.x * c, qy - vm.y * c, qz - vm.z * c};
+    return own.sample(foot);
   };
   FaceVelocity out = u;
-  const auto face = [&](double i, double j, double k) { return s.origin + Vec3d(i, j, k) * s.dx; };
   // every face from the old wind only: parallel over z-slabs, the same bytes on any thread count
   wg::parallel_for(size_t(s.nz + 1), 1, [&](size_t k0, size_t k1) {
     for (int k = int(k0); k < int(k1); ++k) {
@@ -178,20 +185,20 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
           for (int i = 0; i <= s.nx; ++i) {
             const Vec3d v1(L.lu.at_half(i, j, k, false, false, false), L.lv.at_half(i - 1, j, k, true, true, false),
                            L.lw.at_half(i - 1, j, k, true, false, true));
-            out.u[u.iu(i, j, k)] = L.lu.sample_point(trace(face(i, j + 0.5, k + 0.5), v1), s);
+            out.u[u.iu(i, j, k)] = sample_at_foot(L.lu, i, j + 0.5, k + 0.5, v1);
           }
         for (int j = 0; j <= s.ny; ++j)
           for (int i = 0; i < s.nx; ++i) {
             const Vec3d v1(L.lu.at_half(i, j - 1, k, true, true, false), L.lv.at_half(i, j, k, false, false, false),
                            L.lw.at_half(i, j - 1, k, false, true, true));
-            out.v[u.iv(i, j, k)] = L.lv.sample_point(trace(face(i + 0.5, j, k + 0.5), v1), s);
+            out.v[u.iv(i, j, k)] = sample_at_foot(L.lv, i + 0.5, j, k + 0.5, v1);
           }
       }
       for (int j = 0; j < s.ny; ++j)
         for (int i = 0; i < s.nx; ++i) {
           const Vec3d v1(L.lu.at_half(i, j, k - 1, true, false, true), L.lv.at_half(i, j, k - 1, false, true, true),
                          L.lw.at_half(i, j, k, false, false, false));
-          out.w[u.iw(i, j, k)] = L.lw.sample_point(trace(face(i + 0.5, j + 0.5, k), v1), s);
+          out.w[u.iw(i, j, k)] = sample_at_foot(L.lw, i + 0.5, j + 0.5, k, v1);
         }
     }
   });
