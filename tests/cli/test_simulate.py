@@ -239,6 +239,17 @@ def test_a_mixture_that_stays_unsaturated_makes_no_cloud(tmp_path, rh):
 SMALL = dict(edit=lambda d: (thin_orographic(d), d["simulation"].update(duration=900.0)))
 
 
+@pytest.mark.parametrize("physics_step,substeps", [(0.0, 1), (4.0, 3)])
+def test_physics_time_step_sets_the_moist_sub_steps(tmp_path, physics_step, substeps):
+    """A 10 s step: physics_time_step 0 is one step of the moist processes, 4 s makes three."""
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml",
+                       lambda d: (thin_orographic(d), d["simulation"].update(duration=300.0, time_step=10.0,
+                                                                              physics_time_step=physics_step)))
+    run("simulate", scene, "--out", tmp_path / "o", check=True)
+    log = json.loads((tmp_path / "o" / "frame_0001.json").read_text())
+    assert log["dt"] == 10.0 and log["physics_substeps"] == substeps
+
+
 def test_same_files_with_one_and_two_threads(tmp_path):
     scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml", SMALL["edit"])
     for t in (1, 2):
@@ -344,6 +355,7 @@ BAD = [
     ("cells too big for the domain", lambda d: d["simulation"].update(cell_size=5000.0), "simulation.cell_size"),
     ("Courant number above 2", lambda d: d["simulation"].update(cfl=3.0), "simulation.cfl"),
     ("negative physics step", lambda d: d["simulation"].update(physics_time_step=-1.0), "simulation.physics_time_step"),
+    ("physics step too short", lambda d: d["simulation"].update(physics_time_step=1e-3), "simulation.physics_time_step"),
     ("negative pressure tolerance", lambda d: d["simulation"].update(pressure_tolerance=-1e-6), "simulation.pressure_tolerance"),
     ("unknown boundary", lambda d: d["simulation"].update(lateral="closed"), "simulation.lateral"),
     ("misspelled key", lambda d: d["simulation"].update(duraton=60.0), "simulation.duraton"),

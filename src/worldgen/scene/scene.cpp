@@ -323,6 +323,8 @@ void parse_simulation(TomlReader r, Scene& scene) {
   d.cfl = r.number_open("cfl", d.cfl, 0.0, 2.0);
   d.max_time_step = r.number("max_time_step", d.max_time_step, 1e-3, 600.0, "s");
   d.physics_time_step = r.number("physics_time_step", d.physics_time_step, 0.0, 600.0, "s (0: one sub-step a step)");
+  if (d.physics_time_step > 0.0 && d.physics_time_step < 0.01)
+    r.fail("physics_time_step", fmt::format("must be 0 (one sub-step a step) or in [0.01, 600] s, got {}", d.physics_time_step));
   d.pressure_tolerance = r.number("pressure_tolerance", d.pressure_tolerance, 0.0, 0.01, "m/s");
   d.duration = r.number_positive("duration", d.duration, 1e7, "s");
   d.output_interval = r.number_positive("output_interval", d.output_interval, 1e6, "s");

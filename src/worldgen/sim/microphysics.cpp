@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include <worldgen/core/parallel.h>
@@ -29,6 +30,8 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
   const GridShape& g = s.qv.shape;
   const double V = g.cell_volume(), lc = kc.Lv / kc.cp;
   MicrophysicsStats st;
+  if (!(phase_step >= 0.0) || (phase_step > 0.0 && dt / phase_step > 1e6))
+    throw std::invalid_argument("microphysics_step: phase_step must be 0 or at least dt / 1e6");
   const int n_phase = phase_step > 0.0 && dt > phase_step ? int(std::ceil(dt / phase_step - 1e-9)) : 1;
   const double hp = dt / n_phase;
   st.phase_substeps = n_phase;

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -37,45 +38,48 @@ double sum(const std::vector<double>& v) {
 }
 
 TEST(Microphysics, WaterIsConservedToRoundOff) {
-  const GridShape g = shape(8, 20, 6);
-  SolidMask solid(g);
-  for (int k = 0; k < g.nz; ++k)  // a hill
-    for (int i = 2; i < 5; ++i)
-      for (int j = 0; j < 4; ++j) solid.solid[g.index(i, j, k)] = 1;
-  const BaseState b = base_state(g);
-  MoistState s(g);
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  for (size_t c = 0; c < g.cells(); ++c) {
-    s.theta.v[c] = 290.0 + 10.0 * u(rng);
-    s.qv.v[c] = 0.02 * u(rng);
-    s.qc.v[c] = 0.003 * u(rng);
-    s.qr.v[c] = 0.002 * u(rng);
-  }
-  for (size_t c = 0; c < g.cells(); ++c)
-    if (solid.solid[c]) s.qv.v[c] = s.qc.v[c] = s.qr.v[c] = 0.0;
-  std::vector<double> precip(size_t(g.nx * g.nz), 0.0);
-  const double w0 = total_water(s, solid, b);
-  double worst = 0, precipitated = 0;
-  for (int step = 0; step < 200; ++step) {
-    const MicrophysicsStats st = microphysics_step(s, solid, b, 10.0, precip);
-    precipitated += st.precipitated;
-    worst = std::max(worst, std::fabs(total_water(s, solid, b) + sum(precip) - w0) / w0);
-  }
-  EXPECT_LT(worst, 1e-12);
-  EXPECT_GT(precipitated, 0.0);
-  EXPECT_NEAR(sum(precip), precipitated, 1e-12 * w0);
-  // nothing inside the hill, ever; nothing negative
-  for (size_t c = 0; c < g.cells(); ++c) {
-    if (solid.solid[c]) {
-      EXPECT_EQ(s.qr.v[c] + s.qc.v[c] + s.qv.v[c], 0.0);
+  for (const double phase_step : {0.0, 2.5}) {  // one step of each process, and four sub-steps
+    SCOPED_TRACE(phase_step);
+    const GridShape g = shape(8, 20, 6);
+    SolidMask solid(g);
+    for (int k = 0; k < g.nz; ++k)  // a hill
+      for (int i = 2; i < 5; ++i)
+        for (int j = 0; j < 4; ++j) solid.solid[g.index(i, j, k)] = 1;
+    const BaseState b = base_state(g);
+    MoistState s(g);
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (size_t c = 0; c < g.cells(); ++c) {
+      s.theta.v[c] = 290.0 + 10.0 * u(rng);
+      s.qv.v[c] = 0.02 * u(rng);
+      s.qc.v[c] = 0.003 * u(rng);
+      s.qr.v[c] = 0.002 * u(rng);
     }
-    EXPECT_GE(s.qr.v[c], 0.0);
-    EXPECT_GE(s.qc.v[c], 0.0);
+    for (size_t c = 0; c < g.cells(); ++c)
+      if (solid.solid[c]) s.qv.v[c] = s.qc.v[c] = s.qr.v[c] = 0.0;
+    std::vector<double> precip(size_t(g.nx * g.nz), 0.0);
+    const double w0 = total_water(s, solid, b);
+    double worst = 0, precipitated = 0;
+    for (int step = 0; step < 200; ++step) {
+      const MicrophysicsStats st = microphysics_step(s, solid, b, 10.0, precip, Constants{}, true, phase_step);
+      precipitated += st.precipitated;
+      worst = std::max(worst, std::fabs(total_water(s, solid, b) + sum(precip) - w0) / w0);
+    }
+    EXPECT_LT(worst, 1e-12);
+    EXPECT_GT(precipitated, 0.0);
+    EXPECT_NEAR(sum(precip), precipitated, 1e-12 * w0);
+    // nothing inside the hill, ever; nothing negative
+    for (size_t c = 0; c < g.cells(); ++c) {
+      if (solid.solid[c]) {
+        EXPECT_EQ(s.qr.v[c] + s.qc.v[c] + s.qv.v[c], 0.0);
+      }
+      EXPECT_GE(s.qr.v[c], 0.0);
+      EXPECT_GE(s.qc.v[c], 0.0);
+    }
+    // rain landed on the hill's top (its columns) as well as beside it
+    EXPECT_GT(precip[size_t(0) * size_t(g.nx) + 3], 0.0);
+    EXPECT_GT(precip[size_t(0) * size_t(g.nx) + 0], 0.0);
   }
-  // rain landed on the hill's top (its columns) as well as beside it
-  EXPECT_GT(precip[size_t(0) * size_t(g.nx) + 3], 0.0);
-  EXPECT_GT(precip[size_t(0) * size_t(g.nx) + 0], 0.0);
 }
 
 TEST(Microphysics, PhaseChangesKeepMoistEnthalpy) {
@@ -242,16 +246,28 @@ TEST(Microphysics, SubStepsFollowRainEvaporationOverALongStep) {
   EXPECT_NEAR(s.theta.v[0], ref[2], 0.03 * lc * evaporated);
 }
 
-TEST(Microphysics, OneSubStepIsTheStepItself) {
-  // phase_step 0, or one at least dt long, is one step of dt: the same bytes
+TEST(Microphysics, OneSubStepIsDcmipsImplicitStep) {
+  // phase_step 0, or one at least Δt long: one step of Δt, SPEC §7a's rain production written
+  // out as DCMIP's implicit step, q_c' = (q_c − Δt·0.001·(q_c − 0.001)) / (1 + Δt·2.2·q_r^0.875),
+  // in saturated air (the adjustment then leaves q_v and T as they are)
   const OneCell cell;
-  const double T = 290.0, qv = saturation_mixing_ratio(T, 100000.0);
-  for (double ps : {10.0, 25.0}) {
-    const MoistState a = cell.run(T, qv, 0.003, 0.0005, 10.0, 0.0), b = cell.run(T, qv, 0.003, 0.0005, 10.0, ps);
-    EXPECT_EQ(a.qc.v[0], b.qc.v[0]);
-    EXPECT_EQ(a.qr.v[0], b.qr.v[0]);
-    EXPECT_EQ(a.theta.v[0], b.theta.v[0]);
+  const double T = 290.0, qv = saturation_mixing_ratio(T, 100000.0), qc = 0.003, qr = 0.0005, dt = 10.0;
+  const double expected = (qc - dt * 0.001 * (qc - 0.001)) / (1.0 + dt * 2.2 * std::pow(qr, 0.875));
+  for (double ps : {0.0, 10.0, 25.0}) {
+    SCOPED_TRACE(ps);
+    const MoistState s = cell.run(T, qv, qc, qr, dt, ps);
+    EXPECT_NEAR(s.qc.v[0], expected, 1e-15);
+    EXPECT_NEAR(s.qr.v[0], qr + qc - expected, 1e-7);  // less what sedimentation takes, ~1e-5 of it
+    EXPECT_NEAR(s.theta.v[0], T, 1e-9);
   }
+  // a sub-step a little shorter than Δt makes two
+  EXPECT_GT(std::fabs(cell.run(T, qv, qc, qr, dt, 9.99).qc.v[0] - expected), 1e-6);
+}
+
+TEST(Microphysics, ASubStepTooShortIsRefused) {
+  const OneCell cell;
+  EXPECT_THROW(cell.run(290.0, 0.01, 0.0, 0.0, 10.0, 1e-9), std::invalid_argument);
+  EXPECT_THROW(cell.run(290.0, 0.01, 0.0, 0.0, 10.0, -1.0), std::invalid_argument);
 }
 
 }  // namespace
