@@ -106,10 +106,6 @@ struct Lattice {
         for (int a = 0; a < nxh; ++a) r += at(xs[a], ys[b], zs[c]);
     return r * (1.0 / double(nxh * nyh * nzh));
   }
-  double sample_point(const Vec3d& p, const GridShape& s) const {
-    const double q[3] = {(p.x - s.origin.x) / s.dx, (p.y - s.origin.y) / s.dx, (p.z - s.origin.z) / s.dx};
-    return sample(q);
-  }
 };
 
 // the three face lattices; a periodic x lattice of u uses nx points (face nx ≡ face 0)
