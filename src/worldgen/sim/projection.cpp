@@ -43,6 +43,8 @@ void ensure_hypre() {
 
 // stencil entries: the cell, then its −x, +x, −y, +y, −z, +z neighbours
 constexpr int kStencil[7][3] = {{0, 0, 0}, {-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+// the entries a symmetric matrix stores: the cell and its − neighbours
+constexpr int kLower[4] = {0, 1, 3, 5};
 
 }  // namespace
 
@@ -193,12 +195,17 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
   int period[3] = {per && g.nx > 1 ? g.nx : 0, 0, per && g.nz > 1 ? g.nz : 0};
   HYPRE_StructGridSetPeriodic(m->grid, period);
   HYPRE_StructGridAssemble(m->grid);
-  HYPRE_StructStencilCreate(3, 7, &m->stencil);
-  for (int e = 0; e < 7; ++e) {
-    int off[3] = {kStencil[e][0], kStencil[e][1], kStencil[e][2]};
+  // the operator is symmetric: HYPRE keeps the cell and its −x, −y, −z entries only (the +
+  // entries are their neighbours' −), so its products and relaxations read 4 numbers a cell
+  // rather than 7 (decision 69)
+  HYPRE_StructStencilCreate(3, 4, &m->stencil);
+  for (int e = 0; e < 4; ++e) {
+    const int* o = kStencil[kLower[e]];
+    int off[3] = {o[0], o[1], o[2]};
     HYPRE_StructStencilSetElement(m->stencil, e, off);
   }
   HYPRE_StructMatrixCreate(MPI_COMM_WORLD, m->grid, m->stencil, &m->A);
+  HYPRE_StructMatrixSetSymmetric(m->A, 1);
   HYPRE_StructMatrixInitialize(m->A);
   // the ρ₀-weighted 7-point operator: Σ_f ρ₀_f (ψ_c − ψ_nb) over the faces with a fluid
   // neighbour; solid cells are identity rows (ψ = 0, coupled to nothing)
@@ -249,8 +256,11 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
       });
     }
   }
-  int entries[7] = {0, 1, 2, 3, 4, 5, 6};
-  HYPRE_StructMatrixSetBoxValues(m->A, m->lo, m->hi, 7, entries, values.data());
+  std::vector<double> lower(4 * g.cells());
+  for (size_t c = 0; c < g.cells(); ++c)
+    for (int e = 0; e < 4; ++e) lower[4 * c + size_t(e)] = values[7 * c + size_t(kLower[e])];
+  int entries[4] = {0, 1, 2, 3};
+  HYPRE_StructMatrixSetBoxValues(m->A, m->lo, m->hi, 4, entries, lower.data());
   HYPRE_StructMatrixAssemble(m->A);
   HYPRE_StructVectorCreate(MPI_COMM_WORLD, m->grid, &m->b);
   HYPRE_StructVectorCreate(MPI_COMM_WORLD, m->grid, &m->x);
