@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <worldgen/core/parallel.h>
 
@@ -202,33 +203,56 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
 }
 
 void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, const std::vector<double>& theta_v_bar, double dt,
-                  const Constants& k, const FaceVelocity* displacing) {
+                  const Constants& k, const FaceVelocity* displacing, const BaseState* base) {
   const GridShape& g = u.shape;
-  // θ where the step's vertical motion takes it: θ − Δt·v_c·∂θ/∂y (centred, one-sided beside a
-  // wall or solid), v_c the cell's mean of its two y faces in `displacing`
-  const auto theta_at = [&](int i, int j, int kk) {
-    const size_t c = g.index(i, j, kk);
-    const double th = s.theta.v[c];
-    if (!displacing) return th;
-    const bool below = j > 0 && !solid.at(i, j - 1, kk), above = j + 1 < g.ny && !solid.at(i, j + 1, kk);
-    if (!below && !above) return th;
-    const double lo = below ? s.theta.v[g.index(i, j - 1, kk)] : th, hi = above ? s.theta.v[g.index(i, j + 1, kk)] : th;
-    const double dthdy = (hi - lo) / (double((below ? 1 : 0) + (above ? 1 : 0)) * g.dx);
-    const double vc = 0.5 * (displacing->v[displacing->iv(i, j, kk)] + displacing->v[displacing->iv(i, j + 1, kk)]);
-    return th - dt * vc * dthdy;
-  };
+  const double lc = k.Lv / k.cp;
+  // θ_l = θ − (L_v / c_p π) q_c, which a saturated parcel keeps as it rises or sinks
+  const auto theta_l = [&](size_t c, int j) { return s.theta.v[c] - lc / base->exner_cell[size_t(j)] * s.qc.v[c]; };
   const auto B = [&](int i, int j, int kk) {
     const size_t c = g.index(i, j, kk);
-    const double tv = theta_at(i, j, kk) * (1.0 + 0.61 * s.qv.v[c]), tb = theta_v_bar[size_t(j)];
-    return k.g * (tv - tb) / tb - k.g * (s.qc.v[c] + s.qr.v[c]);
+    double th = s.theta.v[c], qv = s.qv.v[c], qc = s.qc.v[c];
+    const bool below = displacing && j > 0 && !solid.at(i, j - 1, kk), above = displacing && j + 1 < g.ny && !solid.at(i, j + 1, kk);
+    if (below || above) {
+      // the air where the step's vertical motion takes it: X − dt·v_c·∂X/∂y (centred, one-sided
+      // beside a wall or solid), v_c the cell's mean of its two y faces in `displacing`
+      const size_t lo = below ? g.index(i, j - 1, kk) : c, hi = above ? g.index(i, j + 1, kk) : c;
+      const double vc = 0.5 * (displacing->v[displacing->iv(i, j, kk)] + displacing->v[displacing->iv(i, j + 1, kk)]);
+      const double span = double((below ? 1 : 0) + (above ? 1 : 0)) * g.dx;
+      if (!base) {
+        th -= dt * vc * ((s.theta.v[hi] - s.theta.v[lo]) / span);
+      } else {
+        // moist: the parcel brings its total water q_t and its θ_l, and condenses or
+        // evaporates at this cell's pressure, so a saturated updraft warms by its latent heat
+        // as it rises (the moist stability), not only by the dry gradient of θ
+        const int jl = below ? j - 1 : j, jh = above ? j + 1 : j;
+        const double f = dt * vc / span;
+        const double qt = std::max(s.qv.v[c] + s.qc.v[c] - f * ((s.qv.v[hi] + s.qc.v[hi]) - (s.qv.v[lo] + s.qc.v[lo])), 0.0);
+        const double thl = theta_l(c, j) - f * (theta_l(hi, jh) - theta_l(lo, jl));
+        const double pi = base->exner_cell[size_t(j)], p = base->p_cell[size_t(j)], Tl = thl * pi;
+        if (qt <= saturation_mixing_ratio(Tl, p)) {
+          th = thl, qv = qt, qc = 0.0;
+        } else {
+          const Adjusted a = saturation_adjustment(Tl, qt, 0.0, p, k);
+          th = a.T / pi, qv = a.qv, qc = a.qc;
+        }
+      }
+    }
+    const double tv = th * (1.0 + 0.61 * qv), tb = theta_v_bar[size_t(j)];
+    return k.g * (tv - tb) / tb - k.g * (qc + s.qr.v[c]);
   };
   wg::parallel_for(size_t(g.nz), 1, [&](size_t k0, size_t k1) {
-    for (int kk = int(k0); kk < int(k1); ++kk)
+    std::vector<double> slab(size_t(g.nx) * size_t(g.ny));  // B of each fluid cell of a slice, once
+    for (int kk = int(k0); kk < int(k1); ++kk) {
+      for (int j = 0; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i)
+          if (!solid.at(i, j, kk)) slab[size_t(j) * size_t(g.nx) + size_t(i)] = B(i, j, kk);
       for (int j = 1; j < g.ny; ++j)
         for (int i = 0; i < g.nx; ++i) {
           if (solid.at(i, j, kk) || solid.at(i, j - 1, kk)) continue;
-          u.v[u.iv(i, j, kk)] += dt * 0.5 * (B(i, j - 1, kk) + B(i, j, kk));
+          const size_t c = size_t(j) * size_t(g.nx) + size_t(i);
+          u.v[u.iv(i, j, kk)] += dt * 0.5 * (slab[c - size_t(g.nx)] + slab[c]);
         }
+    }
   });
 }
 

@@ -41,11 +41,14 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt);
 
 /// @brief v ← v + dt·B on the interior vertical faces, B from the cells on either side:
 /// θ_v = θ (1 + 0.61 q_v), θ̄_v the base row's value, condensate loading q_c + q_r. With
-/// `displacing` (the wind that moves the scalars over the step), θ is first carried by its
-/// vertical motion, θ − dt·v·∂θ/∂y: the buoyancy then acts on the step's displaced air, which
-/// makes the coupling of wind and θ forward–backward for gravity waves (neutral for N·dt < 2)
-/// instead of forward–forward (amplified by √(1 + N²dt²) a step).
+/// `displacing` (the wind that moves the scalars over the step), B acts on the air the step's
+/// vertical motion brings, X − dt·v·∂X/∂y: the coupling of wind and θ is then
+/// forward–backward for gravity waves (neutral for N·dt < 2) instead of forward–forward
+/// (amplified by √(1 + N²dt²) a step). With `base` too, the air brings its total water and
+/// θ_l = θ − (L_v / c_p π) q_c and is saturation-adjusted at the cell's pressure, so that a
+/// saturated parcel condenses as it rises (the moist stability); without, only θ moves, as
+/// in dry air.
 void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, const std::vector<double>& theta_v_bar, double dt,
-                  const Constants& k, const FaceVelocity* displacing = nullptr);
+                  const Constants& k, const FaceVelocity* displacing = nullptr, const BaseState* base = nullptr);
 
 }  // namespace wg::sim

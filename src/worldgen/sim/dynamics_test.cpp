@@ -1,7 +1,8 @@
 // The dry dynamics pieces (SPEC.md §7a) against closed forms: the hydrostatic base state of
 // a constant θ (Exner falling linearly, π = π₀ − g y / (c_p θ)), the wind's self-advection
 // keeping a uniform wind uniform and moving a shear layer by its own wind, and buoyancy
-// from a warm cell and from condensate loading.
+// from a warm cell, from condensate loading and from the step's displaced air (a dry line
+// by its closed form; a saturated moist adiabat is neutral).
 #include <worldgen/sim/dynamics.h>
 
 #include <cmath>
@@ -134,6 +135,69 @@ TEST(Dynamics, BuoyancyActsOnTheDisplacedTheta) {
   FaceVelocity still(s);
   add_buoyancy(still, m, solid, bar, dt, k);
   for (double v : still.v) EXPECT_NEAR(v, 0.0, 1e-15);
+}
+
+TEST(Dynamics, DisplacedMoistAirCarriesItsWater) {
+  // an unsaturated column (q_v = 5 g/kg falling 1 g/kg per km, far below saturation at 300 K)
+  // with θ = 300 + 0.004·y and an upward wind of 2 m/s: over dt = 5 s each cell sees the air
+  // from 10 m below, θ − 0.04 K and q_v + 1e-5, so θ_v = (θ − 0.04)(1 + 0.61 (q_v + 1e-5))
+  const GridShape s{1, 6, 1, 100.0, Vec3d(0.0)};
+  const SolidMask solid(s);
+  const Constants k;
+  std::vector<double> row;
+  const BaseState base = hydrostatic_base(s, [](double) { return 300.0; }, 100000.0, k, row);
+  MoistState m(s);
+  std::vector<double> bar(6, 301.0);
+  for (int j = 0; j < s.ny; ++j) {
+    const double y = (j + 0.5) * s.dx;
+    m.theta.v[size_t(j)] = 300.0 + 0.004 * y;
+    m.qv.v[size_t(j)] = 0.005 - 1e-6 * y;
+  }
+  FaceVelocity uw(s);
+  for (int j = 0; j <= s.ny; ++j) uw.v[uw.iv(0, j, 0)] = 2.0;
+  FaceVelocity u(s);
+  const double dt = 5.0;
+  add_buoyancy(u, m, solid, bar, dt, k, &uw, &base);
+  const auto B = [&](int j) {
+    const double tv = (m.theta.v[size_t(j)] - 0.04) * (1.0 + 0.61 * (m.qv.v[size_t(j)] + 1e-5));
+    return k.g * (tv - 301.0) / 301.0;
+  };
+  for (int j = 1; j < s.ny; ++j) EXPECT_NEAR(u.v[u.iv(0, j, 0)], dt * 0.5 * (B(j - 1) + B(j)), 1e-12) << j;
+}
+
+TEST(Dynamics, SaturatedMoistAdiabaticColumnIsNeutral) {
+  // A saturated column of uniform θ_l = θ − (L_v / c_p π) q_c and total water q_t: the
+  // reversible moist adiabat, along which a lifted parcel keeps both and condenses as it
+  // rises, so it stays as warm as the air it reaches: displacing it adds no buoyancy. The dry
+  // gradient of θ there is stable (latent heat makes θ grow upward), so displacing only θ
+  // would brake every saturated updraft by dt·v·∂θ/∂y a step.
+  const GridShape s{1, 10, 1, 100.0, Vec3d(0.0)};
+  const SolidMask solid(s);
+  const Constants k;
+  std::vector<double> row;
+  const BaseState base = hydrostatic_base(s, [](double) { return 290.0; }, 100000.0, k, row);
+  MoistState m(s);
+  const double theta_l = 288.0, qt = 0.015;
+  for (int j = 0; j < s.ny; ++j) {
+    const double pi = base.exner_cell[size_t(j)];
+    const Adjusted a = saturation_adjustment(theta_l * pi, qt, 0.0, base.p_cell[size_t(j)], k);
+    ASSERT_GT(a.qc, 1e-3) << j;  // saturated at every level
+    m.theta.v[size_t(j)] = a.T / pi, m.qv.v[size_t(j)] = a.qv, m.qc.v[size_t(j)] = a.qc;
+  }
+  ASSERT_GT(m.theta.v[9] - m.theta.v[0], 1.0);  // θ grows upward: dry-stable
+  FaceVelocity uw(s);
+  for (int j = 0; j <= s.ny; ++j) uw.v[uw.iv(0, j, 0)] = 3.0;
+  const std::vector<double> bar(10, 295.0);
+  const double dt = 10.0;
+  FaceVelocity moved(s), still(s), dry(s);
+  add_buoyancy(moved, m, solid, bar, dt, k, &uw, &base);
+  add_buoyancy(still, m, solid, bar, dt, k);
+  add_buoyancy(dry, m, solid, bar, dt, k, &uw);
+  for (int j = 1; j < s.ny; ++j) {
+    EXPECT_NEAR(moved.v[moved.iv(0, j, 0)], still.v[still.iv(0, j, 0)], 1e-9) << j;
+    // the dry displacement: 30 m of a gradient near 1.3 K per 100 m, −0.013 m/s or more
+    EXPECT_LT(dry.v[dry.iv(0, j, 0)] - still.v[still.iv(0, j, 0)], -0.01) << j;
+  }
 }
 
 }  // namespace

@@ -204,7 +204,7 @@ StepStats Model::step(double dt) {
   const FaceVelocity u_n = wind;  // the scalars' wind: the step's starting one
   auto t0 = Clock::now();
   advect_velocity(wind, m_lateral, dt);
-  add_buoyancy(wind, moist, m_solid, m_theta_v_bar, dt, m_k, &u_n);  // on θ displaced by uⁿ: forward–backward (decision 67)
+  add_buoyancy(wind, moist, m_solid, m_theta_v_bar, dt, m_k, &u_n, &m_base);  // on the air uⁿ displaces, moist: forward–backward (decisions 67, 69)
   if (m_lateral == Lateral::Open) set_open_faces(wind, m_wind0);
   st.seconds_wind = since(t0);
   // from here the wind and the scalars touch disjoint state. The scalars: one SSP-RK(s, 2)

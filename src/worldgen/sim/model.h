@@ -1,8 +1,9 @@
 // The weather model (SPEC.md §7a): anelastic dynamics and warm-rain microphysics on one
 // staggered grid, stepped deterministically. One step from the state (uⁿ, scalarsⁿ):
 //   the wind: 1. advected by itself (semi-Lagrangian), 2. buoyancy from scalarsⁿ on the
-//   vertical faces, θ taken where uⁿ's vertical motion carries it over the step (so that the
-//   wind–θ coupling is forward–backward for gravity waves), 3. the pressure projection (∇·(ρ₀u) = 0, walls and solids closed) → uⁿ⁺¹;
+//   vertical faces, on the air uⁿ's vertical motion brings over the step, saturated air
+//   condensing as it rises (so that the wind–θ coupling is forward–backward for gravity
+//   waves, dry or moist), 3. the pressure projection (∇·(ρ₀u) = 0, walls and solids closed) → uⁿ⁺¹;
 //   the scalars: 4. θ, q_v, q_c, q_r and the masses' tracers moved in flux form by uⁿ (the
 //   last projection's wind, divergence-free; SSP-RK(s, 2) with s for the Courant limit), 5. the moist
 //   physics (rain production, evaporation, adjustment, sedimentation) → scalarsⁿ⁺¹.

@@ -235,56 +235,70 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
   set.shape = s;
   set.rain = false;
   set.theta_bar = [theta, dx = s.dx, ny = s.ny](double y) { return theta[size_t(std::clamp(int(y / dx), 0, ny - 1))]; };
-  Model m(set);
-  for (int j = 0; j < s.ny; ++j)
-    for (int i = 0; i < s.nx; ++i) {
-      const double x = (i + 0.5) * s.dx - 10000.0, y = (j + 0.5) * s.dx - 2000.0, r = std::hypot(x, y) / 2000.0;
-      double th = theta[size_t(j)], v = qv[size_t(j)], c = qc[size_t(j)];
-      if (r < 1.0) {
-        // warmer by 2 cos²(πr/2) K at the same total water, then back to saturation
-        th += 2.0 * std::pow(std::cos(0.5 * M_PI * r), 2.0);
-        const Adjusted a = saturation_adjustment(th * m.base().exner_cell[size_t(j)], v, c, m.base().p_cell[size_t(j)], k);
-        th = a.T / m.base().exner_cell[size_t(j)], v = a.qv, c = a.qc;
+  struct Run {
+    double y0, y1, worst, w_max, drift;
+  };
+  // the bubble over 1000 s in steps of dt
+  const auto run = [&](double dt) {
+    Model m(set);
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        const double x = (i + 0.5) * s.dx - 10000.0, y = (j + 0.5) * s.dx - 2000.0, r = std::hypot(x, y) / 2000.0;
+        double th = theta[size_t(j)], v = qv[size_t(j)], c = qc[size_t(j)];
+        if (r < 1.0) {
+          // warmer by 2 cos²(πr/2) K at the same total water, then back to saturation
+          th += 2.0 * std::pow(std::cos(0.5 * M_PI * r), 2.0);
+          const Adjusted a = saturation_adjustment(th * m.base().exner_cell[size_t(j)], v, c, m.base().p_cell[size_t(j)], k);
+          th = a.T / m.base().exner_cell[size_t(j)], v = a.qv, c = a.qc;
+        }
+        m.moist.theta.at(i, j, 0) = th;
+        m.moist.qv.at(i, j, 0) = v;
+        m.moist.qc.at(i, j, 0) = c;
       }
-      m.moist.theta.at(i, j, 0) = th;
-      m.moist.qv.at(i, j, 0) = v;
-      m.moist.qc.at(i, j, 0) = c;
+    m.start();
+    const auto energy = [&] {
+      double e = 0;
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) {
+          const double T = m.moist.theta.at(i, j, 0) * m.base().exner_cell[size_t(j)];
+          const double u = 0.5 * (m.wind.u[m.wind.iu(i, j, 0)] + m.wind.u[m.wind.iu(i + 1, j, 0)]);
+          const double w = 0.5 * (m.wind.v[m.wind.iv(i, j, 0)] + m.wind.v[m.wind.iv(i, j + 1, 0)]);
+          e += m.base().rho_cell[size_t(j)] * (k.cp * T + k.Lv * m.moist.qv.at(i, j, 0) + 0.5 * (u * u + w * w));
+        }
+      return e * s.cell_volume();
+    };
+    const auto centroid = [&] {
+      double w = 0, wy = 0;
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) {
+          const double d = std::max(m.moist.theta.at(i, j, 0) - theta[size_t(j)], 0.0);
+          w += d;
+          wy += d * (j + 0.5) * s.dx;
+        }
+      return wy / w;
+    };
+    const double e0 = energy(), y0 = centroid();
+    double worst = 0, w_max = 0;
+    for (int step = 0; step < int(std::lround(1000.0 / dt)); ++step) {
+      const StepStats st = m.step(dt);
+      worst = std::max(worst, m.water_drift());
+      w_max = std::max(w_max, st.max_wind);
     }
-  m.start();
-  const auto energy = [&] {
-    double e = 0;
-    for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) {
-        const double T = m.moist.theta.at(i, j, 0) * m.base().exner_cell[size_t(j)];
-        const double u = 0.5 * (m.wind.u[m.wind.iu(i, j, 0)] + m.wind.u[m.wind.iu(i + 1, j, 0)]);
-        const double w = 0.5 * (m.wind.v[m.wind.iv(i, j, 0)] + m.wind.v[m.wind.iv(i, j + 1, 0)]);
-        e += m.base().rho_cell[size_t(j)] * (k.cp * T + k.Lv * m.moist.qv.at(i, j, 0) + 0.5 * (u * u + w * w));
-      }
-    return e * s.cell_volume();
+    return Run{y0, centroid(), worst, w_max, (energy() - e0) / e0};
   };
-  const auto centroid = [&] {
-    double w = 0, wy = 0;
-    for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) {
-        const double d = std::max(m.moist.theta.at(i, j, 0) - theta[size_t(j)], 0.0);
-        w += d;
-        wy += d * (j + 0.5) * s.dx;
-      }
-    return wy / w;
-  };
-  const double e0 = energy(), y0 = centroid();
-  double worst = 0, w_max = 0;
-  for (int step = 0; step < 250; ++step) {  // 1000 s
-    const StepStats st = m.step(4.0);
-    worst = std::max(worst, m.water_drift());
-    w_max = std::max(w_max, st.max_wind);
-  }
-  const double drift = (energy() - e0) / e0, y1 = centroid();
+  const Run r = run(4.0);
+  const double y0 = r.y0, y1 = r.y1, worst = r.worst, w_max = r.w_max, drift = r.drift;
   EXPECT_LT(worst, 1e-12);
   EXPECT_GT(y1 - y0, 1000.0) << "centroid " << y0 << " → " << y1 << " m";
   EXPECT_LT(std::fabs(drift), 1e-3) << "energy drift " << drift;
   std::printf("[ saturated bubble ] 1000 s: centroid %.0f → %.0f m, max wind %.1f m/s, water drift %.1e, energy drift %.2e\n", y0, y1,
               w_max, worst, drift);
+  // The step's buoyancy acts on the air its vertical motion brings, saturated air condensing
+  // as it rises (decision 69): in this moist-neutral atmosphere the rise then hardly depends on
+  // the step (1 s: 2744 m, 4 s: 2758, 10 s: 2791). Displacing only θ, as a dry parcel, braked
+  // the updraft by the dry stability a step: 2660, 2442 and 2081 m, 15 % apart from 4 to 10 s.
+  const Run longer = run(10.0);
+  EXPECT_NEAR((longer.y1 - longer.y0) / (y1 - y0), 1.0, 0.03) << "rise at Δt 10 s " << longer.y1 - longer.y0 << " m, at 4 s " << y1 - y0;
 }
 
 
