@@ -205,9 +205,11 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
 void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, const std::vector<double>& theta_v_bar, double dt,
                   const Constants& k, const FaceVelocity* displacing, const BaseState* base) {
   const GridShape& g = u.shape;
-  const double lc = k.Lv / k.cp;
-  // θ_l = θ − (L_v / c_p π) q_c, which a saturated parcel keeps as it rises or sinks
-  const auto theta_l = [&](size_t c, int j) { return s.theta.v[c] - lc / base->exner_cell[size_t(j)] * s.qc.v[c]; };
+  // θ_l = θ − (L_v / c_p π) q_c, which a saturated parcel keeps as it rises or sinks; L_v / c_p π per row
+  std::vector<double> lc_pi;
+  if (base)
+    for (double pi : base->exner_cell) lc_pi.push_back(k.Lv / k.cp / pi);
+  const auto theta_l = [&](size_t c, int j) { return s.theta.v[c] - lc_pi[size_t(j)] * s.qc.v[c]; };
   const auto B = [&](int i, int j, int kk) {
     const size_t c = g.index(i, j, kk);
     double th = s.theta.v[c], qv = s.qv.v[c], qc = s.qc.v[c];
