@@ -406,7 +406,7 @@ void write_state(const fs::path& path, uint64_t key, int frame, double time, con
   const int64_t f = frame;
   put(&f, sizeof f);
   put(&time, sizeof time);
-  out += m.save();
+  m.save_to(out);
   write_file_atomic(path, out);
 }
 

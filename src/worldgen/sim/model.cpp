@@ -95,6 +95,20 @@ struct Reader {
 
 std::string Model::save() const {
   std::string out;
+  save_to(out);
+  return out;
+}
+
+void Model::save_to(std::string& out) const {
+  // the state is tens of megabytes at 250 m cells: reserved whole, so that it is copied once
+  const std::vector<double> psi = m_projection->potential(), psi_prev = m_projection->previous_potential();
+  size_t bytes = sizeof kStateMagic + 4 * sizeof(int64_t) + 2 * sizeof(double);
+  const auto vector_bytes = [](size_t n) { return sizeof(uint64_t) + n * sizeof(double); };
+  for (const auto* f : {&wind.u, &wind.v, &wind.w}) bytes += vector_bytes(f->size());
+  for (const auto* f : {&moist.theta, &moist.qv, &moist.qc, &moist.qr}) bytes += vector_bytes(f->v.size());
+  for (const auto& t : tracers) bytes += vector_bytes(t.v.size());
+  bytes += vector_bytes(precipitation.size()) + vector_bytes(psi.size()) + vector_bytes(psi_prev.size());
+  out.reserve(out.size() + bytes);
   put(out, &kStateMagic, sizeof kStateMagic);
   const int64_t dims[4] = {m_shape.nx, m_shape.ny, m_shape.nz, int64_t(tracers.size())};
   put(out, dims, sizeof dims);
@@ -104,9 +118,8 @@ std::string Model::save() const {
   put_vector(out, precipitation);
   put(out, &m_water_in.sum, sizeof m_water_in.sum);
   put(out, &m_water_in.c, sizeof m_water_in.c);
-  put_vector(out, m_projection->potential());
-  put_vector(out, m_projection->previous_potential());
-  return out;
+  put_vector(out, psi);
+  put_vector(out, psi_prev);
 }
 
 void Model::restore(const std::string& bytes) {

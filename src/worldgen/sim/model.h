@@ -95,6 +95,8 @@ class Model {
   /// pressure solver's warm start) as bytes; restore() on a Model made from the same setup
   /// and started continues bit for bit.
   std::string save() const;
+  /// @brief save()'s bytes appended to `out`, which is grown once to fit them.
+  void save_to(std::string& out) const;
   /// @brief Throws std::invalid_argument when the bytes do not fit this model's grid.
   void restore(const std::string& bytes);
 
