@@ -178,6 +178,53 @@ TEST(Projection, ADivergenceFreeWindIsLeftAsItWas) {
 }
 
 
+// Solid cells take no part in the fluid's problem: a box whose bottom layer is solid (with a
+// solid ridge on it) projects its air exactly as a box one layer lower does without that
+// layer — the same ridge, the same ρ₀ — its wall where the solid layer's top was.
+TEST(Projection, SolidCellsLeaveTheAirsSolutionAsIfAbsent) {
+  const GridShape tall = shape(12, 7, 10), low = shape(12, 6, 10);
+  const BaseState bt = anelastic(tall);
+  BaseState bl;
+  for (int j = 0; j < low.ny; ++j) bl.rho_cell.push_back(bt.rho_cell[size_t(j) + 1]);
+  for (int j = 0; j <= low.ny; ++j) bl.rho_face.push_back(bt.rho_face[size_t(j) + 1]);
+  SolidMask st(tall), sl(low);
+  for (int k = 0; k < tall.nz; ++k)
+    for (int i = 0; i < tall.nx; ++i) st.solid[tall.index(i, 0, k)] = 1;
+  for (int k = 2; k < 8; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 4; i < 7; ++i) st.solid[tall.index(i, j + 1, k)] = sl.solid[low.index(i, j, k)] = 1;
+  for (Lateral lat : {Lateral::Periodic, Lateral::Open}) {
+    FaceVelocity ut(tall), ul(low);
+    randomise(ut, 11);
+    // the low box's faces are the tall box's above its solid layer
+    for (int k = 0; k < low.nz; ++k)
+      for (int j = 0; j < low.ny; ++j)
+        for (int i = 0; i <= low.nx; ++i) ul.u[ul.iu(i, j, k)] = ut.u[ut.iu(i, j + 1, k)];
+    for (int k = 0; k < low.nz; ++k)
+      for (int j = 0; j <= low.ny; ++j)
+        for (int i = 0; i < low.nx; ++i) ul.v[ul.iv(i, j, k)] = ut.v[ut.iv(i, j + 1, k)];
+    for (int k = 0; k <= low.nz; ++k)
+      for (int j = 0; j < low.ny; ++j)
+        for (int i = 0; i < low.nx; ++i) ul.w[ul.iw(i, j, k)] = ut.w[ut.iw(i, j + 1, k)];
+    PressureProjection pt(tall, st, lat, bt, 1e-13), pl(low, sl, lat, bl, 1e-13);
+    pt.project(ut);
+    pl.project(ul);
+    const double scale = max_abs(ul);
+    ASSERT_GT(scale, 1.0);
+    double worst = 0.0;
+    for (int k = 0; k < low.nz; ++k)
+      for (int j = 0; j < low.ny; ++j)
+        for (int i = 0; i <= low.nx; ++i) worst = std::max(worst, std::fabs(ul.u[ul.iu(i, j, k)] - ut.u[ut.iu(i, j + 1, k)]));
+    for (int k = 0; k < low.nz; ++k)
+      for (int j = 0; j <= low.ny; ++j)
+        for (int i = 0; i < low.nx; ++i) worst = std::max(worst, std::fabs(ul.v[ul.iv(i, j, k)] - ut.v[ut.iv(i, j + 1, k)]));
+    for (int k = 0; k <= low.nz; ++k)
+      for (int j = 0; j < low.ny; ++j)
+        for (int i = 0; i < low.nx; ++i) worst = std::max(worst, std::fabs(ul.w[ul.iw(i, j, k)] - ut.w[ut.iw(i, j + 1, k)]));
+    EXPECT_LT(worst, 1e-9 * scale) << (lat == Lateral::Open ? "open" : "periodic");
+  }
+}
+
 // Open sides: the Neumann problem needs as much air to leave as enters. The balance scales
 // the outflow faces only (inflow kept as given) so that Σ ±ρ₀ u over the open faces is 0,
 // and the projection then leaves every open face as balanced.
