@@ -218,11 +218,8 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
   const auto solid_row = [&](int i, int j, int k, double* v) {
     const size_t self = g.index(i, j, k);
     const auto face = [&](int ni, int nj, int nk, int entry, double rho) {
-      if (ni < 0 || ni >= g.nx || nk < 0 || nk >= g.nz) {
-        if (m->lateral == Lateral::Periodic) ni = (ni + g.nx) % g.nx, nk = (nk + g.nz) % g.nz;
-        else ni = -1;  // an open side's outside
-      }
-      const bool inside = ni >= 0 && nj >= 0 && nj < g.ny;
+      ni = m->wrap(ni, g.nx), nk = m->wrap(nk, g.nz);  // −1: an open side's outside
+      const bool inside = ni >= 0 && nk >= 0 && nj >= 0 && nj < g.ny;
       if (inside && g.index(ni, nj, nk) == self) return;  // a one-cell periodic axis: the face joins the cell to itself
       v[0] += rho;
       if (inside && !m->fluid(ni, nj, nk)) v[entry] = -rho;

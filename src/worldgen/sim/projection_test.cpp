@@ -196,31 +196,26 @@ TEST(Projection, SolidCellsLeaveTheAirsSolutionAsIfAbsent) {
   for (Lateral lat : {Lateral::Periodic, Lateral::Open}) {
     FaceVelocity ut(tall), ul(low);
     randomise(ut, 11);
-    // the low box's faces are the tall box's above its solid layer
-    for (int k = 0; k < low.nz; ++k)
-      for (int j = 0; j < low.ny; ++j)
-        for (int i = 0; i <= low.nx; ++i) ul.u[ul.iu(i, j, k)] = ut.u[ut.iu(i, j + 1, k)];
-    for (int k = 0; k < low.nz; ++k)
-      for (int j = 0; j <= low.ny; ++j)
-        for (int i = 0; i < low.nx; ++i) ul.v[ul.iv(i, j, k)] = ut.v[ut.iv(i, j + 1, k)];
-    for (int k = 0; k <= low.nz; ++k)
-      for (int j = 0; j < low.ny; ++j)
-        for (int i = 0; i < low.nx; ++i) ul.w[ul.iw(i, j, k)] = ut.w[ut.iw(i, j + 1, k)];
+    // each face of the low box with the tall box's face above its solid layer
+    const auto pairs = [&](auto&& f) {
+      for (int k = 0; k < low.nz; ++k)
+        for (int j = 0; j < low.ny; ++j)
+          for (int i = 0; i <= low.nx; ++i) f(ul.u[ul.iu(i, j, k)], ut.u[ut.iu(i, j + 1, k)]);
+      for (int k = 0; k < low.nz; ++k)
+        for (int j = 0; j <= low.ny; ++j)
+          for (int i = 0; i < low.nx; ++i) f(ul.v[ul.iv(i, j, k)], ut.v[ut.iv(i, j + 1, k)]);
+      for (int k = 0; k <= low.nz; ++k)
+        for (int j = 0; j < low.ny; ++j)
+          for (int i = 0; i < low.nx; ++i) f(ul.w[ul.iw(i, j, k)], ut.w[ut.iw(i, j + 1, k)]);
+    };
+    pairs([](double& l, double t) { l = t; });
     PressureProjection pt(tall, st, lat, bt, 1e-13), pl(low, sl, lat, bl, 1e-13);
     pt.project(ut);
     pl.project(ul);
     const double scale = max_abs(ul);
     ASSERT_GT(scale, 1.0);
     double worst = 0.0;
-    for (int k = 0; k < low.nz; ++k)
-      for (int j = 0; j < low.ny; ++j)
-        for (int i = 0; i <= low.nx; ++i) worst = std::max(worst, std::fabs(ul.u[ul.iu(i, j, k)] - ut.u[ut.iu(i, j + 1, k)]));
-    for (int k = 0; k < low.nz; ++k)
-      for (int j = 0; j <= low.ny; ++j)
-        for (int i = 0; i < low.nx; ++i) worst = std::max(worst, std::fabs(ul.v[ul.iv(i, j, k)] - ut.v[ut.iv(i, j + 1, k)]));
-    for (int k = 0; k <= low.nz; ++k)
-      for (int j = 0; j < low.ny; ++j)
-        for (int i = 0; i < low.nx; ++i) worst = std::max(worst, std::fabs(ul.w[ul.iw(i, j, k)] - ut.w[ut.iw(i, j + 1, k)]));
+    pairs([&](double l, double t) { worst = std::max(worst, std::fabs(l - t)); });
     EXPECT_LT(worst, 1e-9 * scale) << (lat == Lateral::Open ? "open" : "periodic");
   }
 }
