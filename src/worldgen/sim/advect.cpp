@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -35,16 +36,23 @@ template <Limiter L>
 }
 
 /// The flux F · q_face through a face between cells L (below along the axis) and R, from the
-/// four cells LL, L, R, RR along its normal: the upwind cell's reconstruction, computed for both
-/// directions and selected without branches (so the loops vectorise). Bit 0 of `ok` says LL is
-/// there (not a wall, an open side's outside or a solid), bit 1 the same of RR; a missing cell
-/// makes its slope zero. All four values must be finite (solid cells read as 0, see below).
+/// four cells LL, L, R, RR along its normal: the upwind cell's reconstruction, its cells
+/// chosen by the sign of F without branches (so the loops vectorise) and limited once. Bit 0
+/// of `ok` says LL is there (not a wall, an open side's outside or a solid), bit 1 the same of
+/// RR; a missing cell makes its slope zero. All four values must be finite (solid cells read
+/// as 0, see below).
+/// a where `mask` is all ones, b where it is zero: a select the loops vectorise (a ternary
+/// of loaded values is control flow to the vectoriser), exact in every bit.
+[[gnu::always_inline]] inline double pick(uint64_t mask, double a, double b) {
+  return std::bit_cast<double>((std::bit_cast<uint64_t>(a) & mask) | (std::bit_cast<uint64_t>(b) & ~mask));
+}
+
 template <Limiter L>
 [[gnu::always_inline]] inline double upwind_flux(double F, double qLL, double qL, double qR, double qRR, uint8_t ok) {
-  const double a_pos = double(ok & 1u) * (qL - qLL), a_neg = double((ok >> 1) & 1u) * (qR - qRR);
-  const double v_pos = qL + 0.5 * limited_slope<L>(a_pos, qR - qL);
-  const double v_neg = qR + 0.5 * limited_slope<L>(a_neg, qL - qR);
-  return std::max(F, 0.0) * v_pos + std::min(F, 0.0) * v_neg;  // exact: one product is ±0
+  const uint64_t pos = uint64_t(0) - uint64_t(F > 0.0);
+  const double there_L = double(ok & 1u), there_R = double((ok >> 1) & 1u);
+  const double up = pick(pos, qL, qR), down = pick(pos, qR, qL), behind = pick(pos, qLL, qRR), there = pick(pos, there_L, there_R);
+  return F * (up + 0.5 * limited_slope<L>(there * (up - behind), down - up));
 }
 
 template <Limiter L>
@@ -369,12 +377,24 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
         const double* gzb = &gz_bottom[size_t(j) * size_t(nx)];
         const double* gzt = &gz_top[size_t(j) * size_t(nx)];
         const size_t row = s.index(0, j, k);
-        for (int i = 0; i < nx; ++i) {
-          const size_t c = row + size_t(i);
-          if (!st.fluid(c)) continue;
-          const double net = (gx[size_t(i)] - gx[size_t(i) + 1]) + (gy_bottom[size_t(i)] - gy_top[size_t(i)]) + (gzb[i] - gzt[i]);
-          const double value = qs[c] + net * inv_m;
-          out[c] = keep != 0.0 ? keep * q0[c] + rest * value : value;
+        // branch-free over the row (it vectorises): a solid cell keeps its value in `out`
+        const uint8_t* solid_row = st.solid ? st.solid + row : nullptr;
+        const double *gxr = gx.data(), *gyb = gy_bottom.data(), *gyt = gy_top.data(), *qsr = qs + row;
+        double* o = out + row;
+        const auto put = [&](int i, double value) {
+          o[i] = solid_row ? pick(uint64_t(0) - uint64_t(solid_row[i] == 0), value, o[i]) : value;
+        };
+        if (keep != 0.0) {
+          const double* q0r = q0 + row;
+          for (int i = 0; i < nx; ++i) {
+            const double net = (gxr[i] - gxr[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
+            put(i, keep * q0r[i] + rest * (qsr[i] + net * inv_m));
+          }
+        } else {
+          for (int i = 0; i < nx; ++i) {
+            const double net = (gxr[i] - gxr[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
+            put(i, qsr[i] + net * inv_m);
+          }
         }
         gy_bottom.swap(gy_top);
       }
