@@ -61,6 +61,11 @@ struct PressureProjection::Impl {
   std::vector<double> psi_prev;  // the solve before that one's; empty before the second
   std::vector<int> component;          // per unknown: its connected body of air
   std::vector<int64_t> component_size;
+  // per cell, bit e − 1 for each face `faces` visits (stencil entry e = −x, +x, −y, +y, −z,
+  // +z): set once, so that the per-step loops read a byte instead of asking the solids and
+  // the sides again (0 in solids); and the solid cells, in order
+  std::vector<uint8_t> face_mask;
+  std::vector<size_t> solid_cells;
   HYPRE_StructGrid grid = nullptr;
   HYPRE_StructStencil stencil = nullptr;
   HYPRE_StructMatrix A = nullptr;
@@ -132,6 +137,29 @@ struct PressureProjection::Impl {
     return -1;
   }
 
+  // Σ_f ±ρ₀_f u_f over the faces of fluid cell c = (i, j, k) in `faces`' order and
+  // arithmetic, from its face mask; the row's pointers are set by the caller
+  struct RowFaces {
+    double rho_c, rho_lo, rho_hi;
+    const double *ux, *vlo, *vhi, *wlo, *whi;
+  };
+  RowFaces row_faces(const FaceVelocity& u, int j, int k) const {
+    return {base.rho_cell[size_t(j)], base.rho_face[size_t(j)], base.rho_face[size_t(j) + 1],
+            u.u.data() + u.iu(0, j, k),      u.v.data() + u.iv(0, j, k),
+            u.v.data() + u.iv(0, j + 1, k),  u.w.data() + u.iw(0, j, k),
+            u.w.data() + u.iw(0, j, k + 1)};
+  }
+  static double net_outflow(const RowFaces& r, int i, uint8_t mask) {
+    double d = 0.0;
+    if (mask & 1u) d += -1.0 * r.rho_c * r.ux[i];
+    if (mask & 2u) d += 1.0 * r.rho_c * r.ux[i + 1];
+    if (mask & 4u) d += -1.0 * r.rho_lo * r.vlo[i];
+    if (mask & 8u) d += 1.0 * r.rho_hi * r.vhi[i];
+    if (mask & 16u) d += -1.0 * r.rho_c * r.wlo[i];
+    if (mask & 32u) d += 1.0 * r.rho_c * r.whi[i];
+    return d;
+  }
+
   // visits every face of fluid cell (i, j, k) that is not a wall or a solid's: f(neighbour
   // cell index or −1 for an open outside, ρ₀ of the face, the face's velocity in u (null when
   // u is), sign: +1 on the cell's + side, whether the neighbour is outside, the face's stencil
@@ -178,6 +206,18 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
     for (int j = 0; j < shape.ny; ++j)
       for (int i = 0; i < shape.nx; ++i)
         if (m->fluid(i, j, k)) m->row[shape.index(i, j, k)] = m->n++;
+  m->face_mask.assign(shape.cells(), 0);
+  for (int k = 0; k < shape.nz; ++k)
+    for (int j = 0; j < shape.ny; ++j)
+      for (int i = 0; i < shape.nx; ++i) {
+        const size_t c = shape.index(i, j, k);
+        if (!m->fluid(i, j, k)) {
+          m->solid_cells.push_back(c);
+          continue;
+        }
+        m->faces(i, j, k, static_cast<const FaceVelocity*>(nullptr),
+                 [&](int64_t, double, const double*, double, bool, int entry) { m->face_mask[c] |= uint8_t(1u << (entry - 1)); });
+      }
   m->tolerance = tolerance;
   if (divergence_tolerance > 0.0 && m->n > 0) {
     // ‖b‖₂ of a divergence δ (m/s) in every cell at the mean density
@@ -310,20 +350,18 @@ void PressureProjection::apply_walls(FaceVelocity& u) const {
       u.v[u.iv(i, s.ny, k)] = 0.0;
     }
   // faces touching a solid
-  for (int k = 0; k < s.nz; ++k)
-    for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) {
-        if (!m->solid.at(i, j, k)) continue;
-        u.u[u.iu(i, j, k)] = u.u[u.iu(i + 1, j, k)] = 0.0;
-        u.v[u.iv(i, j, k)] = u.v[u.iv(i, j + 1, k)] = 0.0;
-        u.w[u.iw(i, j, k)] = u.w[u.iw(i, j, k + 1)] = 0.0;
-        if (m->lateral == Lateral::Periodic) {
-          if (i == 0) u.u[u.iu(s.nx, j, k)] = 0.0;
-          if (i == s.nx - 1) u.u[u.iu(0, j, k)] = 0.0;
-          if (k == 0) u.w[u.iw(i, j, s.nz)] = 0.0;
-          if (k == s.nz - 1) u.w[u.iw(i, j, 0)] = 0.0;
-        }
-      }
+  for (const size_t c : m->solid_cells) {
+    const int i = int(c % size_t(s.nx)), j = int(c / size_t(s.nx) % size_t(s.ny)), k = int(c / (size_t(s.nx) * size_t(s.ny)));
+    u.u[u.iu(i, j, k)] = u.u[u.iu(i + 1, j, k)] = 0.0;
+    u.v[u.iv(i, j, k)] = u.v[u.iv(i, j + 1, k)] = 0.0;
+    u.w[u.iw(i, j, k)] = u.w[u.iw(i, j, k + 1)] = 0.0;
+    if (m->lateral == Lateral::Periodic) {
+      if (i == 0) u.u[u.iu(s.nx, j, k)] = 0.0;
+      if (i == s.nx - 1) u.u[u.iu(0, j, k)] = 0.0;
+      if (k == 0) u.w[u.iw(i, j, s.nz)] = 0.0;
+      if (k == s.nz - 1) u.w[u.iw(i, j, 0)] = 0.0;
+    }
+  }
   // periodic: the two boundary faces are one
   if (m->lateral == Lateral::Periodic) {
     for (int k = 0; k < s.nz; ++k)
@@ -337,13 +375,15 @@ double PressureProjection::max_divergence(const FaceVelocity& u) const {
   const GridShape& s = m->s;
   double worst = 0.0;
   for (int k = 0; k < s.nz; ++k)
-    for (int j = 0; j < s.ny; ++j)
+    for (int j = 0; j < s.ny; ++j) {
+      const Impl::RowFaces rf = m->row_faces(u, j, k);
+      const size_t row = s.index(0, j, k);
       for (int i = 0; i < s.nx; ++i) {
-        if (m->solid.at(i, j, k)) continue;
-        double d = 0.0;
-        m->faces(i, j, k, &u, [&](int64_t, double rho, const double* slot, double sign, bool, int) { d += sign * rho * *slot; });
-        worst = std::max(worst, std::fabs(d) / m->base.rho_cell[size_t(j)]);
+        if (m->row[row + size_t(i)] < 0) continue;
+        const double d = Impl::net_outflow(rf, i, m->face_mask[row + size_t(i)]);
+        worst = std::max(worst, std::fabs(d) / rf.rho_c);
       }
+    }
   return worst;
 }
 
@@ -387,19 +427,19 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
   std::vector<double> b(s.cells(), 0.0), x(s.cells(), 0.0);
   std::vector<double> sums(m->component_size.size(), 0.0);
   for (int k = 0; k < s.nz; ++k)
-    for (int j = 0; j < s.ny; ++j)
+    for (int j = 0; j < s.ny; ++j) {
+      const Impl::RowFaces rf = m->row_faces(u, j, k);
       for (int i = 0; i < s.nx; ++i) {
         const size_t c = s.index(i, j, k);
         const int64_t r = m->row[c];
         if (r < 0) continue;
-        double d = 0.0;
-        m->faces(i, j, k, &u, [&](int64_t, double rho, double* slot, double sign, bool, int) { d += sign * rho * *slot; });
-        b[c] = -d;
+        b[c] = -Impl::net_outflow(rf, i, m->face_mask[c]);
         // the warm start: ψ extrapolated linearly from the last two solves (ψ changes smoothly
         // from step to step; the error left is second order in Δt)
         x[c] = m->psi.empty() ? 0.0 : m->psi_prev.empty() ? m->psi[size_t(r)] : 2.0 * m->psi[size_t(r)] - m->psi_prev[size_t(r)];
         sums[size_t(m->component[size_t(r)])] += b[c];
       }
+    }
   // consistent per body of air: its net outflow is 0 (closed, or balanced open faces) up to
   // round-off — or, for a pocket cut off from the open sides, exactly what it can be
   for (size_t c = 0; c < b.size(); ++c)
@@ -437,17 +477,28 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
       m->psi[size_t(r)] = x[c] - sums[size_t(m->component[size_t(r)])] / double(m->component_size[size_t(m->component[size_t(r)])]);
   // u_f ← u_f − (ψ_+ − ψ_−) on every inner face, once (from its − cell); open faces keep
   // their (balanced) flow
-  const auto psi_at = [&](int64_t cell) { return cell < 0 ? 0.0 : m->psi[size_t(m->row[size_t(cell)])]; };
+  // (the + faces of the mask; the neighbour across +x / +z wraps where periodic, is the
+  // outside where open)
+  const bool periodic = m->lateral == Lateral::Periodic;
+  const size_t layer = size_t(s.nx) * size_t(s.ny);
+  const auto psi_at = [&](size_t cell) { return m->psi[size_t(m->row[cell])]; };
   for (int k = 0; k < s.nz; ++k)
-    for (int j = 0; j < s.ny; ++j)
+    for (int j = 0; j < s.ny; ++j) {
+      double* ux = u.u.data() + u.iu(0, j, k);
+      double* vhi = u.v.data() + u.iv(0, j + 1, k);
+      double* whi = u.w.data() + u.iw(0, j, k + 1);
+      const bool z_inner = k + 1 < s.nz || periodic;
       for (int i = 0; i < s.nx; ++i) {
-        const int64_t r = m->row[s.index(i, j, k)];
+        const size_t c = s.index(i, j, k);
+        const int64_t r = m->row[c];
         if (r < 0) continue;
         const double pc = m->psi[size_t(r)];
-        m->faces(i, j, k, &u, [&](int64_t nb, double, double* slot, double sign, bool outside, int) {
-          if (sign > 0 && !outside) *slot -= psi_at(nb) - pc;  // each inner face from its − cell; open faces keep their flow
-        });
+        const uint8_t mask = m->face_mask[c];
+        if ((mask & 2u) && (i + 1 < s.nx || periodic)) ux[i + 1] -= psi_at(i + 1 < s.nx ? c + 1 : c + 1 - size_t(s.nx)) - pc;
+        if (mask & 8u) vhi[i] -= psi_at(c + size_t(s.nx)) - pc;
+        if ((mask & 32u) && z_inner) whi[i] -= psi_at(k + 1 < s.nz ? c + layer : c - size_t(s.nz - 1) * layer) - pc;
       }
+    }
   // periodic: the wrapped boundary faces were updated through their − cell (i = nx − 1 / k = nz − 1)
   if (m->lateral == Lateral::Periodic) {
     for (int k = 0; k < s.nz; ++k)
