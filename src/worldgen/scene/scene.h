@@ -149,7 +149,7 @@ struct SimulationDesc {
   double cfl = 0.7;                ///< (0, 2): Δt = cfl · cell / max |u|, at most max_time_step
   double max_time_step = 10.0;     ///< s
   double physics_time_step = 2.5;  ///< s: longest sub-step of each cell's moist processes (0: one a step)
-  double pressure_tolerance = 1e-5;  ///< m/s: root-mean-square divergence a pressure solve may leave (0: to round-off)
+  double pressure_tolerance = 3e-5;  ///< m/s: root-mean-square divergence a pressure solve may leave (0: to round-off)
   double duration = 3600.0;        ///< s
   double output_interval = 60.0;   ///< s between frames
   double surface_pressure = 100000.0;  ///< Pa at the domain's floor

@@ -39,7 +39,7 @@ struct ModelSetup {
   bool rain = true;                                      ///< false: cloud only, no rain (reversible)
   /// the pressure solve stops where the root-mean-square divergence left in a cell,
   /// |Σ_f ±ρ₀_f u_f| / ρ₀, is below this (m/s), or at a relative residual of 1e-10; 0: the latter only
-  double pressure_tolerance = 1e-5;
+  double pressure_tolerance = 3e-5;
   /// the longest sub-step (s) of each cell's rain production, evaporation and saturation
   /// adjustment within a step (docs/decisions.md 68); 0: one step of Δt
   double physics_time_step = 2.5;

@@ -114,7 +114,7 @@ TEST(Model, MassesThatNeverMeetMakeNoCloud) {
   // the tracers stay where they were and sum to 1 (no source, flux form) up to what the
   // projection's divergence bound δ lets through: a uniform field changes by at most
   // Δt·δ/Δx a step where the divergence left is δ/Δx, so by N·Δt·δ/Δx in N steps if every
-  // step's added up (3e-5 here; measured 9e-6); a broken flux moves it by O(1)
+  // step's added up (9e-5 here; measured 4e-5); a broken flux moves it by O(1)
   double worst = 0;
   for (size_t c = 0; c < s.cells(); ++c) worst = std::max(worst, std::fabs(m.tracers[0].v[c] + m.tracers[1].v[c] - 1.0));
   std::printf("[ tracers ] 60 steps at the default divergence bound: max |sum - 1| = %.2e\n", worst);
@@ -183,6 +183,9 @@ TEST(Model, GravityWavesDoNotGrowAtLongSteps) {
   // a 0.5 K bump 600 m wide: about √(g·Δθ/θ·σ) ≈ 0.3 m/s; forward–forward reached 134 m/s
   EXPECT_GT(early, 0.05);  // it oscillates
   EXPECT_LT(early, 1.0);
+  // also the default pressure tolerance's check: a solve stopped too early leaves ψ's slow
+  // modes unsolved and feeds the wave (late 0.351, 0.364, 0.443, 0.520 m/s at 1e-5, 3e-5,
+  // 5e-5, 1e-4 m/s, docs/decisions.md 71)
   EXPECT_LT(late, early);
 }
 
