@@ -57,9 +57,10 @@ wg_library(render
   PRIVATE TBB::tbb)
 wg_library(sim
   LAYERS core noise model volume sim
-  SOURCES sim/thermo.cpp sim/projection.cpp sim/microphysics.cpp sim/dynamics.cpp sim/advect.cpp sim/model.cpp sim/rain_particles.cpp
+  SOURCES sim/thermo.cpp sim/projection.cpp sim/microphysics.cpp sim/dynamics.cpp sim/advect_velocity_simd.cpp sim/advect.cpp sim/model.cpp
+          sim/rain_particles.cpp
   PUBLIC wg_core
-  PRIVATE TBB::tbb hypre::hypre)
+  PRIVATE TBB::tbb hypre::hypre hwy::hwy)
 wg_library(scene
   LAYERS core noise model volume geometry io render sim scene
   SOURCES scene/toml_reader.cpp scene/scene.cpp scene/scene_volumes.cpp scene/build.cpp scene/bricks.cpp scene/render_job.cpp scene/simulate.cpp
@@ -68,3 +69,5 @@ wg_library(scene
 # NanoVDB's HDDA calls fminf per step; without finite-math gcc emits a libm call (a third of
 # the render time). The march code never relies on NaN or infinity.
 set_source_files_properties(volume/render_volume.cpp PROPERTIES COMPILE_OPTIONS "-ffinite-math-only")
+# the wind's SIMD rows must round as the scalar path does: no fused multiply–adds
+set_source_files_properties(sim/advect_velocity_simd.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <worldgen/core/parallel.h>
+#include <worldgen/sim/advect_velocity_simd.h>
 
 namespace wg::sim {
 
@@ -160,9 +161,19 @@ VelocitySampler::VelocitySampler(const FaceVelocity& u, Lateral lateral) : m(new
 VelocitySampler::~VelocitySampler() = default;
 Vec3d VelocitySampler::operator()(const Vec3d& p) const { return m->lattices.at(m->u.shape, p); }
 
-void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
+void advect_velocity(FaceVelocity& u, Lateral lateral, double dt, bool simd) {
   const GridShape& s = u.shape;
   const Lattices L(u, lateral);
+  // open sides: every lattice axis clamps, and the rows' faces go through SIMD lanes (the
+  // same arithmetic), the faces left over through the loops below
+  simd = simd && lateral == Lateral::Open;
+  const auto view = [](const Lattice& l) {
+    SlLattice v;
+    v.v = l.v->data();
+    for (int a = 0; a < 3; ++a) v.n[a] = l.n[a], v.off[a] = l.off[a];
+    return v;
+  };
+  const SlLattices sl{view(L.lu), view(L.lv), view(L.lw)};
   // the midpoint backtrace from a face centre q (in cells from the grid's origin) whose wind
   // is v1 (the face's own component and the means of the other two around it): the wind
   // at q − ½Δt·v1 carries the face's value from q − Δt·v(mid)
@@ -179,20 +190,20 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt) {
     for (int k = int(k0); k < int(k1); ++k) {
       if (k < s.nz) {
         for (int j = 0; j < s.ny; ++j)
-          for (int i = 0; i <= s.nx; ++i) {
+          for (int i = simd ? int(sl_row_simd(sl, 0, j, k, c, hc, &out.u[u.iu(0, j, k)], size_t(s.nx + 1))) : 0; i <= s.nx; ++i) {
             const Vec3d v1(L.lu.at_half(i, j, k, false, false, false), L.lv.at_half(i - 1, j, k, true, true, false),
                            L.lw.at_half(i - 1, j, k, true, false, true));
             out.u[u.iu(i, j, k)] = sample_at_foot(L.lu, i, j + 0.5, k + 0.5, v1);
           }
         for (int j = 0; j <= s.ny; ++j)
-          for (int i = 0; i < s.nx; ++i) {
+          for (int i = simd ? int(sl_row_simd(sl, 1, j, k, c, hc, &out.v[u.iv(0, j, k)], size_t(s.nx))) : 0; i < s.nx; ++i) {
             const Vec3d v1(L.lu.at_half(i, j - 1, k, true, true, false), L.lv.at_half(i, j, k, false, false, false),
                            L.lw.at_half(i, j - 1, k, false, true, true));
             out.v[u.iv(i, j, k)] = sample_at_foot(L.lv, i + 0.5, j, k + 0.5, v1);
           }
       }
       for (int j = 0; j < s.ny; ++j)
-        for (int i = 0; i < s.nx; ++i) {
+        for (int i = simd ? int(sl_row_simd(sl, 2, j, k, c, hc, &out.w[u.iw(0, j, k)], size_t(s.nx))) : 0; i < s.nx; ++i) {
           const Vec3d v1(L.lu.at_half(i, j, k - 1, true, false, true), L.lv.at_half(i, j, k - 1, false, true, true),
                          L.lw.at_half(i, j, k, false, false, false));
           out.w[u.iw(i, j, k)] = sample_at_foot(L.lw, i + 0.5, j + 0.5, k, v1);

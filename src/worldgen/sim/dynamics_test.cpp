@@ -6,6 +6,9 @@
 #include <worldgen/sim/dynamics.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -85,6 +88,31 @@ TEST(Dynamics, LinearWindIsCarriedByTheMidpointBacktraceExactly) {
         EXPECT_NEAR(a.v[a.iv(i, j, k)], expected(at(i + 0.5, j, k + 0.5), 1), 1e-12) << i << " " << j << " " << k;
         EXPECT_NEAR(a.w[a.iw(i, j, k)], expected(at(i + 0.5, j + 0.5, k), 2), 1e-12) << i << " " << j << " " << k;
       }
+}
+
+// The rows' SIMD lanes (open sides) against the scalar loops: the same arithmetic, so the
+// same bytes, for a rough wind strong enough to reach past the walls and open sides (every
+// clamp) on a grid whose rows leave faces over for the scalar loops at any vector width.
+TEST(Dynamics, SimdRowsGiveTheScalarLoopsBytes) {
+  const GridShape s{13, 7, 9, 100.0, Vec3d(0.0)};
+  FaceVelocity u(s);
+  uint64_t h = 0x9e3779b97f4a7c15ull;
+  const auto rough = [&](double scale) {  // splitmix64 → [−scale, scale)
+    h += 0x9e3779b97f4a7c15ull;
+    uint64_t z = h;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return scale * (double((z ^ (z >> 31)) >> 11) * 0x1.0p-53 * 2.0 - 1.0);
+  };
+  for (double& x : u.u) x = 4.0 + rough(12.0);
+  for (double& x : u.v) x = rough(8.0);
+  for (double& x : u.w) x = -2.0 + rough(12.0);
+  FaceVelocity a = u, b = u;
+  advect_velocity(a, Lateral::Open, 15.0, true);  // up to about 2.4 cells a step
+  advect_velocity(b, Lateral::Open, 15.0, false);
+  for (const auto& [x, y] : {std::pair{&a.u, &b.u}, std::pair{&a.v, &b.v}, std::pair{&a.w, &b.w}})
+    EXPECT_EQ(std::memcmp(x->data(), y->data(), x->size() * sizeof(double)), 0);
+  EXPECT_NE(std::memcmp(a.u.data(), u.u.data(), u.u.size() * sizeof(double)), 0);  // it moved
 }
 
 TEST(Dynamics, BuoyancyFromWarmthAndFromLoading) {
