@@ -70,4 +70,4 @@ wg_library(scene
 # the render time). The march code never relies on NaN or infinity.
 set_source_files_properties(volume/render_volume.cpp PROPERTIES COMPILE_OPTIONS "-ffinite-math-only")
 # the wind's SIMD rows must round as the scalar path does: no fused multiply–adds
-set_source_files_properties(sim/advect_velocity_simd.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(sim/advect_velocity_simd.cpp sim/advect.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -61,13 +61,15 @@ template <Limiter L>
   for (size_t t = 0; t < n; ++t) G[t] = upwind_flux<L>(F[t], qLL[t], qL[t], qR[t], qRR[t], ok[t]);
 }
 
-// The transport's inner loop, most of its time, compiled twice where the compiler can pick at
-// run time (GCC's function multi-versioning): for AVX2 (4 doubles a vector; without FMA, so
-// that both versions round alike) and for the baseline x86-64 the rest is built for (2). Not
+// The transport's inner loop, most of its time, compiled three times where the compiler can
+// pick at run time (GCC's function multi-versioning): for AVX-512 (x86-64-v4, 8 doubles a
+// vector), for AVX2 (4) and for the baseline x86-64 the rest is built for (2). This file is
+// compiled without contraction (-ffp-contract=off), so no version fuses a multiply–add and
+// all round alike; the AVX-512 one saves a fifth to a third of AVX2's time. Not
 // under the sanitizers: the ifunc resolver runs while the program is relocated, before their
 // runtimes are up (ThreadSanitizer's build crashed there).
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__) && !defined(__SANITIZE_ADDRESS__)
-#define WG_FACE_LINE_CLONES __attribute__((target_clones("avx2", "default")))
+#define WG_FACE_LINE_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define WG_FACE_LINE_CLONES
 #endif
