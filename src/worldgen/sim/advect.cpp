@@ -35,18 +35,18 @@ template <Limiter L>
   return s * std::max(m, 0.0);
 }
 
-/// The flux F · q_face through a face between cells L (below along the axis) and R, from the
-/// four cells LL, L, R, RR along its normal: the upwind cell's reconstruction, its cells
-/// chosen by the sign of F without branches (so the loops vectorise) and limited once. Bit 0
-/// of `ok` says LL is there (not a wall, an open side's outside or a solid), bit 1 the same of
-/// RR; a missing cell makes its slope zero. All four values must be finite (solid cells read
-/// as 0, see below).
 /// a where `mask` is all ones, b where it is zero: a select the loops vectorise (a ternary
 /// of loaded values is control flow to the vectoriser), exact in every bit.
 [[gnu::always_inline]] inline double pick(uint64_t mask, double a, double b) {
   return std::bit_cast<double>((std::bit_cast<uint64_t>(a) & mask) | (std::bit_cast<uint64_t>(b) & ~mask));
 }
 
+/// The flux F · q_face through a face between cells L (below along the axis) and R, from the
+/// four cells LL, L, R, RR along its normal: the upwind cell's reconstruction, its cells
+/// chosen by the sign of F without branches (so the loops vectorise) and limited once. Bit 0
+/// of `ok` says LL is there (not a wall, an open side's outside or a solid), bit 1 the same of
+/// RR; a missing cell makes its slope zero. All four values must be finite (solid cells read
+/// as 0, see below).
 template <Limiter L>
 [[gnu::always_inline]] inline double upwind_flux(double F, double qLL, double qL, double qR, double qRR, uint8_t ok) {
   const uint64_t pos = uint64_t(0) - uint64_t(F > 0.0);
