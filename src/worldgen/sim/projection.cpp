@@ -137,8 +137,7 @@ struct PressureProjection::Impl {
     return -1;
   }
 
-  // Σ_f ±ρ₀_f u_f over the faces of fluid cell c = (i, j, k) in `faces`' order and
-  // arithmetic, from its face mask; the row's pointers are set by the caller
+  // a row (j, k)'s densities and face velocities, for net_outflow
   struct RowFaces {
     double rho_c, rho_lo, rho_hi;
     const double *ux, *vlo, *vhi, *wlo, *whi;
@@ -149,6 +148,8 @@ struct PressureProjection::Impl {
             u.v.data() + u.iv(0, j + 1, k),  u.w.data() + u.iw(0, j, k),
             u.w.data() + u.iw(0, j, k + 1)};
   }
+  // Σ_f ±ρ₀_f u_f over the faces of the row's fluid cell i in `faces`' order and arithmetic,
+  // from its face mask
   static double net_outflow(const RowFaces& r, int i, uint8_t mask) {
     double d = 0.0;
     if (mask & 1u) d += -1.0 * r.rho_c * r.ux[i];
@@ -477,26 +478,24 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
       m->psi[size_t(r)] = x[c] - sums[size_t(m->component[size_t(r)])] / double(m->component_size[size_t(m->component[size_t(r)])]);
   // u_f ← u_f − (ψ_+ − ψ_−) on every inner face, once (from its − cell); open faces keep
   // their (balanced) flow
-  // (the + faces of the mask; the neighbour across +x / +z wraps where periodic, is the
-  // outside where open)
-  const bool periodic = m->lateral == Lateral::Periodic;
-  const size_t layer = size_t(s.nx) * size_t(s.ny);
-  const auto psi_at = [&](size_t cell) { return m->psi[size_t(m->row[cell])]; };
+  // (the + faces of the mask; the neighbour across +x / +z as wrap() gives it, −1 for an
+  // open side's outside)
+  const auto psi_at = [&](int i, int j, int k) { return m->psi[size_t(m->row[s.index(i, j, k)])]; };
   for (int k = 0; k < s.nz; ++k)
     for (int j = 0; j < s.ny; ++j) {
       double* ux = u.u.data() + u.iu(0, j, k);
       double* vhi = u.v.data() + u.iv(0, j + 1, k);
       double* whi = u.w.data() + u.iw(0, j, k + 1);
-      const bool z_inner = k + 1 < s.nz || periodic;
+      const int nk = m->wrap(k + 1, s.nz);
       for (int i = 0; i < s.nx; ++i) {
         const size_t c = s.index(i, j, k);
         const int64_t r = m->row[c];
         if (r < 0) continue;
         const double pc = m->psi[size_t(r)];
         const uint8_t mask = m->face_mask[c];
-        if ((mask & 2u) && (i + 1 < s.nx || periodic)) ux[i + 1] -= psi_at(i + 1 < s.nx ? c + 1 : c + 1 - size_t(s.nx)) - pc;
-        if (mask & 8u) vhi[i] -= psi_at(c + size_t(s.nx)) - pc;
-        if ((mask & 32u) && z_inner) whi[i] -= psi_at(k + 1 < s.nz ? c + layer : c - size_t(s.nz - 1) * layer) - pc;
+        if (const int ni = m->wrap(i + 1, s.nx); (mask & 2u) && ni >= 0) ux[i + 1] -= psi_at(ni, j, k) - pc;
+        if (mask & 8u) vhi[i] -= psi_at(i, j + 1, k) - pc;
+        if ((mask & 32u) && nk >= 0) whi[i] -= psi_at(i, j, nk) - pc;
       }
     }
   // periodic: the wrapped boundary faces were updated through their − cell (i = nx − 1 / k = nz − 1)
