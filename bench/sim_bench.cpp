@@ -10,7 +10,9 @@
 
 #include <worldgen/sim/advect.h>
 #include <worldgen/sim/dynamics.h>
+#include <worldgen/sim/microphysics.h>
 #include <worldgen/sim/model.h>
+#include <worldgen/sim/thermo.h>
 
 namespace {
 
@@ -95,6 +97,37 @@ void BM_AdvectVelocity(benchmark::State& state) {
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(v.u.size() + v.v.size() + v.w.size()));
 }
 BENCHMARK(BM_AdvectVelocity)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// the moist physics alone (phase changes in 2.5 s sub-steps, sedimentation) at a 10 s step on
+// the front's 250 m grid (120 × 36 × 128 cells): a saturated, cloudy quarter of the domain
+// below 4.5 km, rain in half of it, the rest at 60 % humidity. Each iteration starts from
+// that state again (the copy is outside the timing).
+void BM_Microphysics(benchmark::State& state) {
+  ModelSetup set;
+  set.shape = {120, 36, 128, 250.0, wg::Vec3d(0.0)};
+  set.theta_bar = [](double y) { return 295.0 + 0.004 * y; };
+  Model m(set);
+  const GridShape& s = m.shape();
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        const double T = m.moist.theta.at(i, j, k) * m.base().exner_cell[size_t(j)], p = m.base().p_cell[size_t(j)];
+        const bool cloud = i < s.nx / 2 && k < s.nz / 2 && j < 18;
+        m.moist.qv.at(i, j, k) = (cloud ? 1.0 : 0.6) * saturation_mixing_ratio(T, p);
+        m.moist.qc.at(i, j, k) = cloud ? 0.0005 + 0.001 * double((i * 7 + k * 3) % 5) / 4.0 : 0.0;
+        m.moist.qr.at(i, j, k) = cloud && i < s.nx / 4 ? 0.0004 : 0.0;
+      }
+  const MoistState start = m.moist;
+  std::vector<double> precipitation(size_t(s.nx) * size_t(s.nz), 0.0);
+  for (auto _ : state) {
+    state.PauseTiming();
+    m.moist = start;
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(microphysics_step(m.moist, m.solid(), m.base(), 10.0, precipitation, Constants{}, true, 2.5));
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(s.cells()));
+}
+BENCHMARK(BM_Microphysics)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

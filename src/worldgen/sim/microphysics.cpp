@@ -2,12 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
 #include <worldgen/core/parallel.h>
 
 namespace wg::sim {
+
+namespace {
+constexpr int kClearBlock = 16;  // cells of a row that share one bound of q_vs (see below)
+}  // namespace
 
 double total_water(const MoistState& s, const SolidMask& solid, const BaseState& base) {
   const GridShape& g = s.qv.shape;
@@ -47,11 +52,30 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
       Layer& L = layers[size_t(k)];
       for (int j = 0; j < g.ny; ++j) {
         const double rho = base.rho_cell[size_t(j)], p = base.p_cell[size_t(j)], pi = base.exner_cell[size_t(j)];
+        // Clear air well below saturation (most of the box) is left as it is: where a block of
+        // the row's cells has q_v below q_vs at its coldest fluid cell (q_vs increases with T,
+        // and the margin 1e-9 is far above its rounding), each clear cell there would find
+        // itself unsaturated, so the exponential per cell is not needed. The cell is written
+        // as the full path writes it (θ through T, q_v + q_c, q_c = 0), bit for bit.
+        double qvs_floor = -1.0;
         for (int i = 0; i < g.nx; ++i) {
+          if (i % kClearBlock == 0) {
+            double t_min = std::numeric_limits<double>::infinity();
+            for (int b = i; b < std::min(g.nx, i + kClearBlock); ++b)
+              if (!solid.at(b, j, k)) t_min = std::min(t_min, s.theta.v[g.index(b, j, k)] * pi);
+            qvs_floor = t_min >= 150.0 && t_min < 400.0 ? saturation_mixing_ratio(t_min, p) * (1.0 - 1e-9) : -1.0;
+          }
           if (solid.at(i, j, k)) continue;
           const size_t c = g.index(i, j, k);
           double qv = s.qv.v[c], qc = s.qc.v[c], qr = s.qr.v[c];
           double T = s.theta.v[c] * pi;
+          if (qc == 0.0 && qr == 0.0 && qv < qvs_floor) {
+            s.qv.v[c] = qv + qc;
+            s.qc.v[c] = 0.0;
+            s.theta.v[c] = T / pi;
+            continue;
+          }
+          double qvs_T = -1.0;  // q_vs(T, p) where the last process left it known, else < 0
           // the cell's processes in n equal sub-steps of hp (decision 68): rain grows by
           // accreting cloud and evaporates as it goes, so one long step of either (each
           // linearised in q_r) would under-state both. A sub-step that starts and ends with no
@@ -60,7 +84,7 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
             // autoconversion and accretion, implicit in q_r (DCMIP):
             // q_c' = (q_c − hp·0.001·max(q_c − 0.001, 0)) / (1 + hp·2.2·q_r^0.875)
             if (rain && (qc > 0.001 || (qc > 0.0 && qr > 0.0))) {
-              const double qc_new = (qc - hp * std::max(0.001 * (qc - 0.001), 0.0)) / (1.0 + hp * 2.2 * std::pow(std::max(qr, 0.0), 0.875));
+              const double qc_new = (qc - hp * std::max(0.001 * (qc - 0.001), 0.0)) / (1.0 + hp * 2.2 * (qr > 0.0 ? std::pow(qr, 0.875) : 0.0));  // pow(0, ·) = 0
               const double prod = std::clamp(qc - qc_new, 0.0, qc);
               qc -= prod;
               qr += prod;
@@ -68,8 +92,10 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
             }
             // rain evaporation: at most the rain there is and what saturates the air (linearised)
             if (qr > 0.0) {
-              const double qvs = saturation_mixing_ratio(T, p);
+              const double qvs = qvs_T >= 0.0 ? qvs_T : saturation_mixing_ratio(T, p);
+              qvs_T = qvs;
               if (qv < qvs) {
+                qvs_T = -1.0;  // T changes
                 const double d = T - 36.0, dqs = qvs * 17.27 * 237.0 / (d * d);
                 const double to_saturate = (qvs - qv) / (1.0 + lc * dqs);
                 const double ern = std::min({hp * rain_evaporation_rate(rho, qr, qv, qvs, p), qr, to_saturate});
@@ -81,7 +107,8 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
             }
             // cloud: saturation adjustment to convergence
             const double qv_before = qv;
-            const Adjusted a = saturation_adjustment(T, qv, qc, p, kc);
+            const Adjusted a = saturation_adjustment(T, qv, qc, p, kc, qvs_T);
+            qvs_T = a.qvs;
             T = a.T;
             qv = a.qv;
             qc = a.qc;

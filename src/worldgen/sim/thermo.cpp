@@ -15,33 +15,44 @@ double saturation_mixing_ratio_bolton(double T, double p) {
 }
 
 namespace {
-// dq_vs/dT of the Kessler form
-double dqvs_dT(double T, double p) {
+// dq_vs/dT of the Kessler form, from q_vs(T) itself (the derivative of its exponent times it)
+double dqvs_dT(double T, double qvs) {
   const double d = T - 36.0;
-  return saturation_mixing_ratio(T, p) * 17.27 * (273.0 - 36.0) / (d * d);
+  return qvs * 17.27 * (273.0 - 36.0) / (d * d);
 }
 }  // namespace
 
-Adjusted saturation_adjustment(double T0, double qv0, double qc0, double p, const Constants& k) {
+Adjusted saturation_adjustment(double T0, double qv0, double qc0, double p, const Constants& k, double qvs_T0) {
   const double lc = k.Lv / k.cp, qt = qv0 + qc0;
-  // all cloud water evaporated: if that leaves the air unsaturated, it is the answer
+  // all cloud water evaporated: if that leaves the air unsaturated, it is the answer. Air
+  // saturated at T0 with cloud in it stays saturated at T_dry < T0 (q_vs increases with T),
+  // and where the cloud is more than 1e-12 the margin, q_c + q_vs(T0) − q_vs(T_dry), is
+  // many orders above q_vs's rounding (1e-17): that answer is known without q_vs(T_dry).
   const double T_dry = T0 - lc * qc0;
-  if (qt <= saturation_mixing_ratio(T_dry, p)) return {T_dry, qt, 0.0, 0};
-  // saturated: T + lc·q_vs(T) = T0 + lc·q_v0, by Newton's method (f is increasing and convex)
+  if (!(qvs_T0 >= 0.0 && qc0 > 1e-12 && qv0 >= qvs_T0)) {
+    const double qvs_dry = qc0 == 0.0 && qvs_T0 >= 0.0 ? qvs_T0 : saturation_mixing_ratio(T_dry, p);
+    if (qt <= qvs_dry) return {T_dry, qt, 0.0, 0, qvs_dry};
+    if (qc0 == 0.0) qvs_T0 = qvs_dry;  // T_dry = T0 there
+  }
+  // saturated: T + lc·q_vs(T) = T0 + lc·q_v0, by Newton's method (f is increasing and convex).
+  // Each step evaluates q_vs once; where the last step left T as it was (an adjusted cell
+  // adjusted again), that value is the answer's q_v.
   const double h = T0 + lc * qv0;
-  double T = T0;
+  double T = T0, qvs = qvs_T0 >= 0.0 ? qvs_T0 : saturation_mixing_ratio(T0, p);
   int it = 0;
   for (; it < 50; ++it) {
-    const double f = T + lc * saturation_mixing_ratio(T, p) - h;
-    const double dT = f / (1.0 + lc * dqvs_dT(T, p));
+    if (it > 0) qvs = saturation_mixing_ratio(T, p);
+    const double f = T + lc * qvs - h;
+    const double dT = f / (1.0 + lc * dqvs_dT(T, qvs));
     T -= dT;
     if (std::fabs(dT) < 1e-10) {
       ++it;
-      break;
+      if (dT != 0.0) qvs = saturation_mixing_ratio(T, p);
+      return {T, qvs, qt - qvs, it, qvs};
     }
   }
-  const double qv = saturation_mixing_ratio(T, p);
-  return {T, qv, qt - qv, it};
+  qvs = saturation_mixing_ratio(T, p);
+  return {T, qvs, qt - qvs, it, qvs};
 }
 
 double kessler_rain_production(double qc, double qr) {

@@ -27,13 +27,16 @@ double saturation_mixing_ratio_bolton(double T, double p);
 struct Adjusted {
   double T, qv, qc;
   int iterations;
+  double qvs;  // q_vs(T, p) at the answer's T (= q_v where saturated)
 };
 
 /// @brief Saturation adjustment at fixed pressure p (Pa): conserves q_v + q_c and
 /// T + (L_v / c_p) q_v, condensing until q_v = q_vs(T) where supersaturated and evaporating
 /// cloud water where subsaturated (never more than there is). Newton's method on
-/// f(T) = T − T₀ − (L_v / c_p)(q_v0 − q_vs(T)), to |ΔT| < 1e-10 K.
-Adjusted saturation_adjustment(double T, double qv, double qc, double p, const Constants& k = {});
+/// f(T) = T − T₀ − (L_v / c_p)(q_v0 − q_vs(T)), to |ΔT| < 1e-10 K. `qvs_T` (≥ 0) is
+/// q_vs(T, p) where the caller has it already (the same bytes as computing it: it saves one
+/// exponential); negative: computed here.
+Adjusted saturation_adjustment(double T, double qv, double qc, double p, const Constants& k = {}, double qvs_T = -1.0);
 
 /// @brief Kessler autoconversion plus accretion, dq_r/dt = 0.001 max(q_c − 0.001, 0)
 /// + 2.2 q_c q_r^0.875 (1/s).

@@ -75,6 +75,31 @@ TEST(Thermo, SubsaturatedAirEvaporatesCloudAndNeverCondenses) {
   EXPECT_NEAR(c.qv + c.qc, 0.017, 1e-15);
 }
 
+TEST(Thermo, AKnownSaturationRatioChangesNoBitOfTheAdjustment) {
+  // the physics passes q_vs(T) where it has it (decision 72): the answer must be the one the
+  // adjustment finds alone, bit for bit, and its q_vs the ratio at its own T
+  int saturated = 0;
+  for (double T : {255.0, 273.15, 288.4, 301.7})
+    for (double rh : {0.3, 0.97, 1.0, 1.05, 1.3})
+      for (double qc : {0.0, 1e-14, 2e-9, 4e-4, 3e-3}) {
+        const double qv = rh * saturation_mixing_ratio(T, kP);
+        const Adjusted alone = saturation_adjustment(T, qv, qc, kP);
+        const Adjusted told = saturation_adjustment(T, qv, qc, kP, {}, saturation_mixing_ratio(T, kP));
+        EXPECT_EQ(alone.T, told.T) << T << " " << rh << " " << qc;
+        EXPECT_EQ(alone.qv, told.qv) << T << " " << rh << " " << qc;
+        EXPECT_EQ(alone.qc, told.qc) << T << " " << rh << " " << qc;
+        EXPECT_EQ(alone.qvs, saturation_mixing_ratio(alone.T, kP));
+        // adjusted again, from its own answer and the ratio it returned (the physics' next sub-step)
+        const Adjusted again = saturation_adjustment(alone.T, alone.qv, alone.qc, kP);
+        const Adjusted again_told = saturation_adjustment(alone.T, alone.qv, alone.qc, kP, {}, alone.qvs);
+        EXPECT_EQ(again.T, again_told.T);
+        EXPECT_EQ(again.qv, again_told.qv);
+        EXPECT_EQ(again.qc, again_told.qc);
+        saturated += alone.qc > 0.0;
+      }
+  EXPECT_GT(saturated, 20);  // both branches are visited
+}
+
 TEST(Thermo, KesslerRates) {
   // autoconversion only above 1 g/kg of cloud water
   EXPECT_EQ(kessler_rain_production(0.0008, 0.0), 0.0);
