@@ -48,17 +48,33 @@ template <Limiter L>
 /// RR; a missing cell makes its slope zero. All four values must be finite (solid cells read
 /// as 0, see below).
 template <Limiter L>
-[[gnu::always_inline]] inline double upwind_flux(double F, double qLL, double qL, double qR, double qRR, uint8_t ok) {
+[[gnu::always_inline]] inline double upwind_flux(double F, double qLL, double qL, double qR, double qRR, double there_L,
+                                                 double there_R) {
   const uint64_t pos = uint64_t(0) - uint64_t(F > 0.0);
-  const double there_L = double(ok & 1u), there_R = double((ok >> 1) & 1u);
   const double up = pick(pos, qL, qR), down = pick(pos, qR, qL), behind = pick(pos, qLL, qRR), there = pick(pos, there_L, there_R);
   return F * (up + 0.5 * limited_slope<L>(there * (up - behind), down - up));
 }
 
+/// The flags of `ok` become 0/1 doubles first, in a loop of their own: in one loop with the
+/// doubles, their single bytes would make the vectoriser take 64 faces a vector iteration (a
+/// register of bytes), leaving up to 63 of a row of 120 to its scalar remainder — most of the
+/// loop's time. Alone, the fluxes' loop takes 8 a vector (AVX-512) and leaves at most 7.
 template <Limiter L>
 [[gnu::always_inline]] inline void face_line_body(size_t n, const double* F, const uint8_t* ok, const double* qLL, const double* qL,
                                                   const double* qR, const double* qRR, double* G) {
-  for (size_t t = 0; t < n; ++t) G[t] = upwind_flux<L>(F[t], qLL[t], qL[t], qR[t], qRR[t], ok[t]);
+  constexpr size_t kChunk = 256;
+  alignas(64) double there_L[kChunk], there_R[kChunk];
+  for (size_t t0 = 0; t0 < n; t0 += kChunk) {
+    const size_t m = std::min(kChunk, n - t0);
+    const uint8_t* okc = ok + t0;
+    for (size_t t = 0; t < m; ++t) {
+      there_L[t] = double(okc[t] & 1u);
+      there_R[t] = double((okc[t] >> 1) & 1u);
+    }
+    const double *Fc = F + t0, *a = qLL + t0, *b = qL + t0, *c = qR + t0, *d = qRR + t0;
+    double* Gc = G + t0;
+    for (size_t t = 0; t < m; ++t) Gc[t] = upwind_flux<L>(Fc[t], a[t], b[t], c[t], d[t], there_L[t], there_R[t]);
+  }
 }
 
 // The transport's inner loop, most of its time, compiled three times where the compiler can
@@ -120,6 +136,7 @@ struct Setup {
   std::vector<double> fx, fy, fz;   // mass flux over dt per face, kg, FaceVelocity layout; 0 where closed
   std::vector<uint8_t> ox, oy, oz;  // per face: bit 0 the cell behind L is there, bit 1 the one beyond R
   std::vector<double> inv_mass;     // 1 / (ρ₀_cell dx³) per row
+  std::vector<uint8_t> solid_rows;  // per row (k·ny + j): any solid cell in it (only with solids)
 
   bool fluid(size_t c) const { return solid == nullptr || solid[c] == 0; }
   size_t ux(int i, int j, int k) const { return (size_t(k) * size_t(s.ny) + size_t(j)) * size_t(s.nx + 1) + size_t(i); }
@@ -169,8 +186,12 @@ Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
   // 1 per fluid cell; a missing row reads as `none` where a face asks whether its outer cells
   // are there, as `ones` where an open side's face asks whether its outside closes it
   std::vector<uint8_t> there(s.cells(), 1);
-  if (st.solid)
+  if (st.solid) {
     for (size_t c = 0; c < s.cells(); ++c) there[c] = st.solid[c] == 0;
+    st.solid_rows.assign(size_t(ny) * size_t(nz), 0);
+    for (size_t r = 0; r < st.solid_rows.size(); ++r)
+      st.solid_rows[r] = uint8_t(std::any_of(st.solid + r * size_t(nx), st.solid + (r + 1) * size_t(nx), [](uint8_t v) { return v != 0; }));
+  }
   const std::vector<uint8_t> none(size_t(nx), 0), ones(size_t(nx), 1);
   parallel_for(size_t(nz), 1, [&](size_t k0, size_t k1) {
     std::vector<uint8_t> pad(size_t(nx) + 4, 0);  // a row of flags with two more each side
@@ -328,10 +349,12 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
   std::vector<uint8_t> live(size_t(ny) * size_t(nz), 0);  // per row (k·ny + j): any value ≠ 0
   parallel_for(size_t(nz), 1, [&](size_t k0, size_t k1) {
     for (size_t r = k0 * size_t(ny); r < k1 * size_t(ny); ++r) {
+      // v ≠ 0 (±0 are zero) as its bits without the sign: 64-bit words throughout, so the
+      // loop vectorises 8 wide (a byte result would make it 64 wide, the row mostly scalar)
       const double* v = q + r * size_t(nx);
-      uint8_t any = st.skip_zero_rows ? 0 : 1;
-      for (int i = 0; i < nx; ++i) any |= uint8_t(v[i] != 0.0);
-      live[r] = any;
+      uint64_t any = st.skip_zero_rows ? 0 : 1;
+      for (int i = 0; i < nx; ++i) any |= std::bit_cast<uint64_t>(v[i]) << 1;
+      live[r] = uint8_t(any != 0);
     }
   });
   std::array<std::vector<uint8_t>, 4> inflow;  // per open side and row j: its inflow value ≠ 0
@@ -355,6 +378,7 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
   parallel_for(size_t(nz), std::max<size_t>(1, size_t(nz) / 16), [&](size_t k0, size_t k1) {
     const size_t n = size_t(nx);
     std::vector<double> pad(n + 4, 0.0), gx(n + 1), gy_bottom(n), gy_top(n), gz_bottom(layer), gz_top(layer);
+    std::vector<uint64_t> fluid_mask(n);
     const auto z_row = [&](int kk, int j, double* G) {
       if (z_live(kk, j)) rows.z(kk, j, G);
       else std::fill_n(G, n, 0.0);
@@ -379,13 +403,18 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
         const double* gzb = &gz_bottom[size_t(j) * size_t(nx)];
         const double* gzt = &gz_top[size_t(j) * size_t(nx)];
         const size_t row = s.index(0, j, k);
-        // branch-free over the row (it vectorises): a solid cell keeps its value in `out`
-        const uint8_t* solid_row = st.solid ? st.solid + row : nullptr;
+        // branch-free over the row (it vectorises): a solid cell keeps its value in `out`, by
+        // a mask of 64-bit words made in a loop of its own (bytes in the update's loop would
+        // make its vectors 64 cells wide, most of a row left to the scalar remainder)
+        const uint64_t* keep_row = nullptr;
+        if (st.solid && st.solid_rows[size_t(k) * size_t(ny) + size_t(j)]) {
+          const uint8_t* solid_row = st.solid + row;
+          for (int i = 0; i < nx; ++i) fluid_mask[size_t(i)] = uint64_t(0) - uint64_t(solid_row[i] == 0);
+          keep_row = fluid_mask.data();
+        }
         const double *gxr = gx.data(), *gyb = gy_bottom.data(), *gyt = gy_top.data(), *qsr = qs + row;
         double* o = out + row;
-        const auto put = [&](int i, double value) {
-          o[i] = solid_row ? pick(uint64_t(0) - uint64_t(solid_row[i] == 0), value, o[i]) : value;
-        };
+        const auto put = [&](int i, double value) { o[i] = keep_row ? pick(keep_row[i], value, o[i]) : value; };
         if (keep != 0.0) {
           const double* q0r = q0 + row;
           for (int i = 0; i < nx; ++i) {
