@@ -98,6 +98,21 @@ void BM_AdvectVelocity(benchmark::State& state) {
 }
 BENCHMARK(BM_AdvectVelocity)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// the same into a wind kept from the last iteration (as the model steps): no copy, no allocation
+void BM_AdvectVelocityInto(benchmark::State& state) {
+  const GridShape s{120, 36, 128, 250.0, wg::Vec3d(0.0)};
+  FaceVelocity v(s), out(s);
+  for (size_t c = 0; c < v.u.size(); ++c) v.u[c] = 8.0 + 8.0 * std::sin(0.001 * double(c));
+  for (size_t c = 0; c < v.v.size(); ++c) v.v[c] = 1.5 * std::sin(0.0007 * double(c));
+  for (size_t c = 0; c < v.w.size(); ++c) v.w[c] = 3.0 * std::cos(0.0013 * double(c));
+  for (auto _ : state) {
+    advect_velocity(v, out, Lateral::Open, 10.0);
+    benchmark::DoNotOptimize(out.u.data());
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(v.u.size() + v.v.size() + v.w.size()));
+}
+BENCHMARK(BM_AdvectVelocityInto)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // the moist physics alone (phase changes in 2.5 s sub-steps, sedimentation) at a 10 s step on
 // the front's 250 m grid (120 × 36 × 128 cells): a saturated, cloudy quarter of the domain
 // below 4.5 km, rain in half of it, the rest at 60 % humidity. Each iteration starts from

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include <worldgen/core/error.h>
 #include <worldgen/core/parallel.h>
 #include <worldgen/sim/advect_velocity_simd.h>
 
@@ -162,7 +163,16 @@ VelocitySampler::~VelocitySampler() = default;
 Vec3d VelocitySampler::operator()(const Vec3d& p) const { return m->lattices.at(m->u.shape, p); }
 
 void advect_velocity(FaceVelocity& u, Lateral lateral, double dt, bool simd) {
+  FaceVelocity out(u.shape);
+  advect_velocity(u, out, lateral, dt, simd);
+  u = std::move(out);
+}
+
+void advect_velocity(const FaceVelocity& u, FaceVelocity& out, Lateral lateral, double dt, bool simd) {
+  WG_CHECK_MSG(&u != &out, "advect_velocity: the wind cannot be advected into itself");
   const GridShape& s = u.shape;
+  if (out.u.size() != u.u.size() || out.v.size() != u.v.size() || out.w.size() != u.w.size()) out = FaceVelocity(s);
+  out.shape = s;
   const Lattices L(u, lateral);
   // open sides: every lattice axis clamps, and the rows' faces go through SIMD lanes (the
   // same arithmetic), the faces left over through the loops below
@@ -184,7 +194,6 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt, bool simd) {
     const double foot[3] = {qx - vm.x * c, qy - vm.y * c, qz - vm.z * c};
     return own.sample(foot);
   };
-  FaceVelocity out = u;
   // every face from the old wind only: parallel over z-slabs, the same bytes on any thread count
   wg::parallel_for(size_t(s.nz + 1), 1, [&](size_t k0, size_t k1) {
     for (int k = int(k0); k < int(k1); ++k) {
@@ -210,7 +219,6 @@ void advect_velocity(FaceVelocity& u, Lateral lateral, double dt, bool simd) {
         }
     }
   });
-  u = std::move(out);
 }
 
 void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, const std::vector<double>& theta_v_bar, double dt,

@@ -40,6 +40,9 @@ class VelocitySampler {
 /// With open sides the rows of faces go through SIMD lanes unless `simd` is false: the same
 /// bytes either way (the flag is for the test that says so).
 void advect_velocity(FaceVelocity& u, Lateral lateral, double dt, bool simd = true);
+/// @brief The same from `from` into `to` (reshaped to it where it differs), every face
+/// written: `from` keeps the old wind without a copy of it. `to` must not be `from`.
+void advect_velocity(const FaceVelocity& from, FaceVelocity& to, Lateral lateral, double dt, bool simd = true);
 
 /// @brief v ← v + dt·B on the interior vertical faces, B from the cells on either side:
 /// θ_v = θ (1 + 0.61 q_v), θ̄_v the base row's value, condensate loading q_c + q_r. With

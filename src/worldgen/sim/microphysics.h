@@ -42,6 +42,36 @@ MicrophysicsStats microphysics_step(MoistState& s, const SolidMask& solid, const
                                     std::vector<double>& precipitation, const Constants& k = {}, bool rain = true,
                                     double phase_step = 0.0);
 
+/// @brief The same step in pieces that threads can share, layer by layer (k, a slice of
+/// constant z: its cells' processes and its columns' rain are its own): every layer's
+/// phase_changes, in any order and on any thread; then begin_sedimentation once; then every
+/// layer's sediment; then finish. The result is microphysics_step's, bit for bit.
+class MicrophysicsStep {
+ public:
+  MicrophysicsStep(MoistState& s, const SolidMask& solid, const BaseState& base, double dt, std::vector<double>& precipitation,
+                   const Constants& k = {}, bool rain = true, double phase_step = 0.0);
+  int layers_count() const { return int(layers.size()); }
+  void phase_changes(int k);  ///< layer k's cells, then its fastest rain
+  void begin_sedimentation(); ///< after every layer's phase changes: the sub-steps from the fastest rain
+  void sediment(int k);       ///< layer k's columns
+  MicrophysicsStats finish() const;  ///< the sums, in layer order
+
+ private:
+  struct Layer {
+    double condensed = 0, rain_formed = 0, evaporated = 0, precipitated = 0, vmax = 0;
+  };
+  MoistState& s;
+  const SolidMask& solid;
+  const BaseState& base;
+  std::vector<double>& precipitation;
+  Constants kc;
+  double dt;
+  bool rain;
+  int n_phase = 1, n = 1;
+  double vmax = 0.0;
+  std::vector<Layer> layers;  // per layer, summed in layer order: the figures do not depend on the threads
+};
+
 /// @brief Σ ρ₀ (q_v + q_c + q_r) V over the fluid cells, kg, summed in a fixed order.
 double total_water(const MoistState& s, const SolidMask& solid, const BaseState& base);
 

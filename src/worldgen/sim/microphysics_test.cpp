@@ -37,6 +37,49 @@ double sum(const std::vector<double>& v) {
   return s;
 }
 
+TEST(Microphysics, ThePiecesInAnyOrderGiveTheStepsBytes) {
+  // the model hands layers to whichever thread is free (decision 74): phase changes in any
+  // order, then sedimentation in any order, must be the one-call step exactly
+  const GridShape g = shape(9, 16, 7);
+  SolidMask solid(g);
+  for (int k = 0; k < g.nz; ++k)
+    for (int i = 3; i < 6; ++i)
+      for (int j = 0; j < 3; ++j) solid.solid[g.index(i, j, k)] = 1;
+  const BaseState b = base_state(g);
+  MoistState start(g);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (size_t c = 0; c < g.cells(); ++c) {
+    if (solid.solid[c]) continue;
+    start.theta.v[c] = 285.0 + 15.0 * u(rng);
+    start.qv.v[c] = 0.018 * u(rng);
+    start.qc.v[c] = u(rng) < 0.5 ? 0.0 : 0.002 * u(rng);
+    start.qr.v[c] = u(rng) < 0.4 ? 0.0 : 0.003 * u(rng);
+  }
+  MoistState whole = start, pieces = start;
+  std::vector<double> p_whole(size_t(g.nx * g.nz), 0.0), p_pieces = p_whole;
+  const MicrophysicsStats a = microphysics_step(whole, solid, b, 10.0, p_whole, Constants{}, true, 2.5);
+  MicrophysicsStep m(pieces, solid, b, 10.0, p_pieces, Constants{}, true, 2.5);
+  ASSERT_EQ(m.layers_count(), g.nz);
+  for (int k : {4, 0, 6, 2, 5, 1, 3}) m.phase_changes(k);
+  m.begin_sedimentation();
+  for (int k : {6, 3, 0, 5, 1, 4, 2}) m.sediment(k);
+  const MicrophysicsStats p = m.finish();
+  EXPECT_GT(a.sediment_substeps, 0);
+  EXPECT_GT(a.precipitated, 0.0);
+  EXPECT_EQ(a.condensed, p.condensed);
+  EXPECT_EQ(a.rain_formed, p.rain_formed);
+  EXPECT_EQ(a.evaporated, p.evaporated);
+  EXPECT_EQ(a.precipitated, p.precipitated);
+  EXPECT_EQ(a.sediment_substeps, p.sediment_substeps);
+  EXPECT_EQ(a.phase_substeps, p.phase_substeps);
+  EXPECT_EQ(p_whole, p_pieces);
+  EXPECT_EQ(whole.theta.v, pieces.theta.v);
+  EXPECT_EQ(whole.qv.v, pieces.qv.v);
+  EXPECT_EQ(whole.qc.v, pieces.qc.v);
+  EXPECT_EQ(whole.qr.v, pieces.qr.v);
+}
+
 TEST(Microphysics, WaterIsConservedToRoundOff) {
   for (const double phase_step : {0.0, 2.5}) {  // one step of each process, and four sub-steps
     SCOPED_TRACE(phase_step);

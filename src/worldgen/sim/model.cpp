@@ -4,9 +4,11 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <future>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 
@@ -214,17 +216,21 @@ StepStats Model::step(double dt) {
   using Clock = std::chrono::steady_clock;
   const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
   StepStats st;
-  const FaceVelocity u_n = wind;  // the scalars' wind: the step's starting one
   auto t0 = Clock::now();
-  advect_velocity(wind, m_lateral, dt);
+  advect_velocity(wind, m_wind_before, m_lateral, dt);
+  std::swap(wind, m_wind_before);
+  const FaceVelocity& u_n = m_wind_before;  // the scalars' wind: the step's starting one
   add_buoyancy(wind, moist, m_solid, m_theta_v_bar, dt, m_k, &u_n, &m_base);  // on the air uⁿ displaces, moist: forward–backward (decisions 67, 69)
   if (m_lateral == Lateral::Open) set_open_faces(wind, m_wind0);
   st.seconds_wind = since(t0);
   // from here the wind and the scalars touch disjoint state. The scalars: one SSP-RK(s, 2)
   // step in uⁿ with as many stages as keep each within the positivity bound, its mass fluxes
-  // made once; the fields are then moved one by one, by the threads beside the projection
-  // and, once it is done, by the projection's thread too (whichever takes a field, its bytes
-  // are the same)
+  // made once; then the moist physics. All of it is one queue of items, taken in order by the
+  // threads beside the projection and, once it is done, by the projection's thread too
+  // (decision 74): θ, q_v, q_c, q_r and the tracers one field an item, then the physics by
+  // slabs of layers — their phase changes once the four water and heat fields have moved,
+  // their rain's fall once every layer's phase changes are done. Whichever thread takes an
+  // item, its bytes are the same.
   std::vector<ScalarField*> fields = {&moist.theta, &moist.qv, &moist.qc, &moist.qr};
   for (auto& t : tracers) fields.push_back(&t);
   std::vector<AdvectField> af;
@@ -234,26 +240,75 @@ StepStats Model::step(double dt) {
     af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
   }
   std::optional<AdvectStep> transport;
+  double seconds[2][2] = {};  // per slot (0: beside the projection, 1: its thread): transport, physics
   const auto prepare = [&] {
+    const auto t = Clock::now();
     st.courant = max_courant(u_n, m_domain, dt);
     st.advect_stages = ssp_stages(st.courant);
     transport.emplace(u_n, m_domain, dt, st.advect_stages, 2);
+    seconds[0][0] += since(t);
   };
-  std::vector<double> in(af.size(), 0.0);
+  MicrophysicsStep physics(moist, m_solid, m_base, dt, precipitation, m_k, m_rain, m_physics_step);
+  const int nz = physics.layers_count(), slab = std::max(1, (nz + 15) / 16);
+  const size_t n_fields = af.size(), n_slabs = size_t((nz + slab - 1) / slab), n_items = n_fields + 2 * n_slabs;
+  std::vector<double> in(n_fields, 0.0);
   std::atomic<size_t> next{0};
-  const auto move_fields = [&](int slot) {
-    for (size_t f = next++; f < af.size(); f = next++) in[f] = transport->run(af[f], slot);
+  std::atomic<int> water_left{4};
+  std::atomic<size_t> phase_left{n_slabs};
+  std::mutex mutex;
+  std::condition_variable changed;
+  bool water_moved = false, rain_ready = false, stopped = false;  // under `mutex`
+  const auto raise = [&](bool& flag) {
+    {
+      const std::lock_guard lock(mutex);
+      flag = true;
+    }
+    changed.notify_all();
   };
-  double transport_seconds = 0.0;
-  // the projection (one thread: HYPRE's) and the transport beside it on the other threads, so
+  // waits for what an item needs, which the items before it (all taken, and finished by the
+  // threads holding them) make; false where another thread failed
+  const auto await = [&](const bool& flag) {
+    std::unique_lock lock(mutex);
+    changed.wait(lock, [&] { return flag || stopped; });
+    return !stopped;
+  };
+  const auto work = [&](int slot) {
+    try {
+      for (size_t item = next++; item < n_items; item = next++) {
+        if (item < n_fields) {
+          const auto t = Clock::now();
+          in[item] = transport->run(af[item], slot);
+          seconds[slot][0] += since(t);
+          if (item < 4 && --water_left == 0) raise(water_moved);
+          continue;
+        }
+        const bool phase = item < n_fields + n_slabs;
+        if (!await(phase ? water_moved : rain_ready)) return;
+        const auto t = Clock::now();
+        const int k0 = int(phase ? item - n_fields : item - n_fields - n_slabs) * slab, k1 = std::min(nz, k0 + slab);
+        parallel_for(size_t(k1 - k0), 1, [&](size_t l0, size_t l1) {
+          for (size_t l = l0; l < l1; ++l) phase ? physics.phase_changes(k0 + int(l)) : physics.sediment(k0 + int(l));
+        });
+        if (phase && --phase_left == 0) {
+          physics.begin_sedimentation();
+          raise(rain_ready);
+        }
+        seconds[slot][1] += since(t);
+      }
+    } catch (...) {
+      next = n_items;  // no item starts after this
+      raise(stopped);
+      throw;
+    }
+  };
+  // the projection (one thread: HYPRE's) and the queue beside it on the other threads, so
   // that the two never ask for more cores than the run has; the projection's thread waits for
-  // the transport's fluxes (made beside it) before it takes fields
+  // the transport's fluxes (made beside it) before it takes items
   std::promise<void> prepared;
   std::future<void> ready = prepared.get_future();
-  std::future<double> beside;
+  std::future<void> beside;
   if (const int threads = wg::thread_count(); threads >= 2)
     beside = std::async(std::launch::async, [&, threads] {
-      const auto t1 = Clock::now();
       wg::with_thread_limit(threads - 1, [&] {
         try {
           prepare();
@@ -262,48 +317,67 @@ StepStats Model::step(double dt) {
           throw;
         }
         prepared.set_value();
-        move_fields(0);
+        work(0);
       });
-      return since(t1);
     });
   t0 = Clock::now();
   ProjectionStats ps;
   try {
     ps = m_projection->project(wind);
   } catch (...) {
-    next = af.size();  // no field starts after this
+    next = n_items;  // no item starts after this
     if (beside.valid()) beside.wait();
     throw;
   }
   st.seconds_projection = since(t0);
-  t0 = Clock::now();
   if (beside.valid()) {
-    ready.get();
-    wg::with_thread_limit(1, [&] { move_fields(1); });  // the fields not taken yet
-    transport_seconds = since(t0) + beside.get();
+    try {
+      ready.get();
+      wg::with_thread_limit(1, [&] { work(1); });  // the items not taken yet
+    } catch (...) {
+      next = n_items;
+      beside.wait();  // its thread holds references to this frame
+      throw;
+    }
+    beside.get();
   } else {
     prepare();
-    move_fields(0);
-    transport_seconds = since(t0);
+    work(0);
   }
   for (int f = 1; f <= 3; ++f) m_water_in.add(in[size_t(f)]);
-  st.seconds_transport = transport_seconds;
-  // the moist physics after both, on every thread (beside the solve it would lengthen the
-  // scalars' side, which is the longer one at 250 m cells)
-  t0 = Clock::now();
-  st.micro = microphysics_step(moist, m_solid, m_base, dt, precipitation, m_k, m_rain, m_physics_step);
-  st.seconds_physics = since(t0);
+  st.micro = physics.finish();
+  st.seconds_transport = seconds[0][0] + seconds[1][0];
+  st.seconds_physics = seconds[0][1] + seconds[1][1];
   st.sediment_substeps = st.micro.sediment_substeps;
   st.projection_iterations = ps.iterations;
   st.projection_converged = ps.converged;
   st.max_divergence = ps.max_divergence;
   // a NaN anywhere makes max_wind NaN (std::max would pass over it), so that the caller's
   // stability check sees it before the next step samples the wind there
+  // (in chunks on every thread: a maximum is the same in any order)
+  constexpr size_t kChunks = 64;
+  double chunk_max[3][kChunks] = {};
+  bool chunk_nan[3][kChunks] = {};
+  const std::vector<double>* arrays[3] = {&wind.u, &wind.v, &wind.w};
+  parallel_for(3 * kChunks, 1, [&](size_t c0, size_t c1) {
+    for (size_t c = c0; c < c1; ++c) {
+      const std::vector<double>& a = *arrays[c / kChunks];
+      const size_t part = c % kChunks, lo = a.size() * part / kChunks, hi = a.size() * (part + 1) / kChunks;
+      double m = 0.0;
+      bool nan = false;
+      for (size_t i = lo; i < hi; ++i) {
+        m = std::max(m, std::fabs(a[i]));
+        nan |= a[i] != a[i];
+      }
+      chunk_max[c / kChunks][part] = m;
+      chunk_nan[c / kChunks][part] = nan;
+    }
+  });
   bool finite = true;
-  for (auto* f : {&wind.u, &wind.v, &wind.w})
-    for (double x : *f) {
-      finite = finite && !std::isnan(x);
-      st.max_wind = std::max(st.max_wind, std::fabs(x));
+  for (int a = 0; a < 3; ++a)
+    for (size_t part = 0; part < kChunks; ++part) {
+      st.max_wind = std::max(st.max_wind, chunk_max[a][part]);
+      finite = finite && !chunk_nan[a][part];
     }
   if (!finite) st.max_wind = std::numeric_limits<double>::quiet_NaN();
   return st;

@@ -55,7 +55,8 @@ struct StepStats {
   double courant = 0;  ///< the scalars' Courant number over the whole step (max_courant)
   MicrophysicsStats micro;
   /// wall time per phase; the transport's summed over the threads that moved fields (beside
-  /// the projection, and on its thread after it)
+  /// the projection, and on its thread after it), less the physics, which one of them ran
+  /// once the water had moved
   double seconds_wind = 0, seconds_projection = 0, seconds_transport = 0, seconds_physics = 0;
 };
 
@@ -106,6 +107,7 @@ class Model {
   SolidMask m_solid;
   BaseState m_base;
   Constants m_k;
+  FaceVelocity m_wind_before;  // during a step, the wind it started with (no state between steps)
   bool m_rain = true;
   double m_physics_step = 2.5;
   std::vector<double> m_theta_row, m_theta_v_bar;

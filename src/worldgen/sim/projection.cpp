@@ -66,6 +66,7 @@ struct PressureProjection::Impl {
   // the sides again (0 in solids); and the solid cells, in order
   std::vector<uint8_t> face_mask;
   std::vector<size_t> solid_cells;
+  std::vector<double> rhs, guess;  // project()'s b and x, per cell, kept between steps
   HYPRE_StructGrid grid = nullptr;
   HYPRE_StructStencil stencil = nullptr;
   HYPRE_StructMatrix A = nullptr;
@@ -425,31 +426,47 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
   apply_walls(u);
   balance_open_faces(u);
   const GridShape& s = m->s;
-  std::vector<double> b(s.cells(), 0.0), x(s.cells(), 0.0);
-  std::vector<double> sums(m->component_size.size(), 0.0);
+  // the right-hand side and the guess in cell layout, kept from step to step: b's solid cells
+  // are never written (0), x's hold the last solve's values there and start at 0 again
+  std::vector<double>& b = m->rhs;
+  std::vector<double>& x = m->guess;
+  if (b.size() != s.cells()) b.assign(s.cells(), 0.0), x.assign(s.cells(), 0.0);
+  for (const size_t c : m->solid_cells) x[c] = 0.0;
+  const size_t bodies = m->component_size.size();
+  const bool one = bodies == 1;  // one body of air (the usual case): no per-cell body to look up
+  const int* body = m->component.data();
+  const double* psi = m->psi.empty() ? nullptr : m->psi.data();
+  const double* prev = m->psi_prev.empty() ? nullptr : m->psi_prev.data();
+  std::vector<double> sums(bodies, 0.0), mean(bodies, 0.0);
+  double sum0 = 0.0;
   for (int k = 0; k < s.nz; ++k)
     for (int j = 0; j < s.ny; ++j) {
       const Impl::RowFaces rf = m->row_faces(u, j, k);
+      const size_t row = s.index(0, j, k);
       for (int i = 0; i < s.nx; ++i) {
-        const size_t c = s.index(i, j, k);
+        const size_t c = row + size_t(i);
         const int64_t r = m->row[c];
         if (r < 0) continue;
-        b[c] = -Impl::net_outflow(rf, i, m->face_mask[c]);
+        const double bc = -Impl::net_outflow(rf, i, m->face_mask[c]);
+        b[c] = bc;
         // the warm start: ψ extrapolated linearly from the last two solves (ψ changes smoothly
         // from step to step; the error left is second order in Δt)
-        x[c] = m->psi.empty() ? 0.0 : m->psi_prev.empty() ? m->psi[size_t(r)] : 2.0 * m->psi[size_t(r)] - m->psi_prev[size_t(r)];
-        sums[size_t(m->component[size_t(r)])] += b[c];
+        x[c] = !psi ? 0.0 : !prev ? psi[size_t(r)] : 2.0 * psi[size_t(r)] - prev[size_t(r)];
+        if (one) sum0 += bc;
+        else sums[size_t(body[size_t(r)])] += bc;
       }
     }
+  if (one) sums[0] = sum0;
   // consistent per body of air: its net outflow is 0 (closed, or balanced open faces) up to
-  // round-off — or, for a pocket cut off from the open sides, exactly what it can be
+  // round-off — or, for a pocket cut off from the open sides, exactly what it can be; ‖b‖₂
+  // over the same cells in the same order
+  for (size_t id = 0; id < bodies; ++id) mean[id] = sums[id] / double(m->component_size[id]);
+  double b_norm = 0.0;
   for (size_t c = 0; c < b.size(); ++c)
     if (const int64_t r = m->row[c]; r >= 0) {
-      const int id = m->component[size_t(r)];
-      b[c] -= sums[size_t(id)] / double(m->component_size[size_t(id)]);
+      b[c] -= mean[one ? 0 : size_t(body[size_t(r)])];
+      b_norm += b[c] * b[c];
     }
-  double b_norm = 0.0;
-  for (double v : b) b_norm += v * v;
   b_norm = std::sqrt(b_norm);
   HYPRE_StructVectorSetBoxValues(m->b, m->lo, m->hi, b.data());
   HYPRE_StructVectorSetBoxValues(m->x, m->lo, m->hi, x.data());
@@ -471,11 +488,17 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
   m->psi.resize(size_t(m->n));
   // the gauge: ψ's mean over each body of air is 0 (the solve leaves it free)
   std::fill(sums.begin(), sums.end(), 0.0);
+  sum0 = 0.0;
   for (size_t c = 0; c < x.size(); ++c)
-    if (const int64_t r = m->row[c]; r >= 0) sums[size_t(m->component[size_t(r)])] += x[c];
+    if (const int64_t r = m->row[c]; r >= 0) {
+      if (one) sum0 += x[c];
+      else sums[size_t(body[size_t(r)])] += x[c];
+    }
+  if (one) sums[0] = sum0;
+  for (size_t id = 0; id < bodies; ++id) mean[id] = sums[id] / double(m->component_size[id]);
+  double* psi_out = m->psi.data();
   for (size_t c = 0; c < x.size(); ++c)
-    if (const int64_t r = m->row[c]; r >= 0)
-      m->psi[size_t(r)] = x[c] - sums[size_t(m->component[size_t(r)])] / double(m->component_size[size_t(m->component[size_t(r)])]);
+    if (const int64_t r = m->row[c]; r >= 0) psi_out[r] = x[c] - mean[one ? 0 : size_t(body[size_t(r)])];
   // u_f ← u_f − (ψ_+ − ψ_−) on every inner face, once (from its − cell); open faces keep
   // their (balanced) flow
   // (the + faces of the mask; the neighbour across +x / +z as wrap() gives it, −1 for an
