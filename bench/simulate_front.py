@@ -55,10 +55,10 @@ def run(cell, duration, interval, threads):
           f"{r['steps']} steps for {r['simulated_seconds']:g} s simulated, {threads} threads")
     print(f"  {per_min:.2f} s per simulated minute (steps only; {r['seconds']:.1f} s wall with setup and output), "
           f"{r['cell_updates_per_second'] / 1e6:.3f} M cell updates/s")
-    # the transport runs beside the projection with two threads or more (the moist physics
-    # after both), so the phases' sum exceeds the step time there
+    # the transport and the moist physics run beside the projection with two threads or more
+    # (summed over the threads that ran them), so the phases' sum exceeds the step time there
     print("  phases, ms per step: " + ", ".join(f"{k} {v / r['steps'] * 1e3:.0f}" for k, v in ph.items()) +
-          f" (sum {total / r['steps'] * 1e3:.0f}, step {r['step_seconds'] / r['steps'] * 1e3:.0f}: the transport runs beside the projection)")
+          f" (sum {total / r['steps'] * 1e3:.0f}, step {r['step_seconds'] / r['steps'] * 1e3:.0f}: the transport and physics run beside the projection)")
     print(f"  pressure solver: {sum(iters) / max(len(iters), 1):.1f} iterations a step")
     print(f"  one simulated hour: {per_min * 60:.0f} s (target < 60 s at 250 m); max water drift {r['max_water_drift']:.1e}")
     return per_min

@@ -125,8 +125,16 @@ void stamp_content_uuid(const fs::path& file) {
   std::string chunk(size_t(1) << 20, '\0');
   while (in) {
     in.read(chunk.data(), std::streamsize(chunk.size()));
-    const std::string_view got(chunk.data(), size_t(in.gcount()));
-    for (int lane = 0; lane < 2; ++lane) h[lane] = hash_tag(got, h[lane]);
+    // hash_tag of each lane, the two lanes in one pass: their multiplications overlap (the
+    // same two numbers in half the time)
+    const size_t n = size_t(in.gcount());
+    uint64_t a = h[0], b = h[1];
+    for (size_t i = 0; i < n; ++i) {
+      const uint8_t c = uint8_t(chunk[i]);
+      a = (a ^ c) * 0x100000001b3ull;
+      b = (b ^ c) * 0x100000001b3ull;
+    }
+    h[0] = a, h[1] = b;
   }
   in.close();
   const std::string hex = fmt::format("{:016x}{:016x}", h[0], h[1]);

@@ -35,6 +35,20 @@ TEST(VdbIo, WrittenGridsTransformsAndMetadataReadBack) {
   const fs::path file = dir / "puff.vdb";
   write_vdb(file, *v, {{"air_glow", "cloud"}, {{"kind", "cumulus"}}});
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}), 1) << "no temporary left behind";
+  {
+    // the header's UUID is the content's: FNV-1a (64-bit, prime 0x100000001b3) of every byte
+    // but the UUID's 36, from two offset bases, as 32 hex digits in 8-4-4-4-12 groups
+    std::ifstream f(file, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(f)), {});
+    ASSERT_GT(bytes.size(), 57u);
+    uint64_t h[2] = {0xcbf29ce484222325ull, 0x84222325cbf29ce4ull};
+    for (size_t i = 0; i < bytes.size(); ++i)
+      if (i < 21 || i >= 57)
+        for (auto& x : h) x = (x ^ uint8_t(bytes[i])) * 0x100000001b3ull;
+    const std::string hex = fmt::format("{:016x}{:016x}", h[0], h[1]);
+    EXPECT_EQ(bytes.substr(21, 36),
+              hex.substr(0, 8) + "-" + hex.substr(8, 4) + "-" + hex.substr(12, 4) + "-" + hex.substr(16, 4) + "-" + hex.substr(20, 12));
+  }
 
   openvdb::initialize();
   openvdb::io::File in(file.string());

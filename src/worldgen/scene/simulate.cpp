@@ -399,15 +399,21 @@ uint64_t run_key(const Scene& scene) {
 }
 
 void write_state(const fs::path& path, uint64_t key, int frame, double time, const sim::Model& m) {
-  std::string out;
-  const auto put = [&](const void* p, size_t n) { out.append(static_cast<const char*>(p), n); };
-  put(&kStateMagic, sizeof kStateMagic);
-  put(&key, sizeof key);
-  const int64_t f = frame;
-  put(&f, sizeof f);
-  put(&time, sizeof time);
-  m.save_to(out);
-  write_file_atomic(path, out);
+  // straight to the file (tens of megabytes at 250 m cells), atomically
+  AtomicFile file(path);
+  {
+    std::ofstream out(file.temp_path(), std::ios::binary);
+    const auto put = [&](const void* p, size_t n) { out.write(static_cast<const char*>(p), std::streamsize(n)); };
+    put(&kStateMagic, sizeof kStateMagic);
+    put(&key, sizeof key);
+    const int64_t f = frame;
+    put(&f, sizeof f);
+    put(&time, sizeof time);
+    m.save_to(out);
+    out.close();
+    if (!out) throw std::runtime_error(fmt::format("cannot write {}", path.string()));
+  }
+  file.commit();
 }
 
 struct SavedState {

@@ -10,6 +10,7 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <ostream>
 #include <stdexcept>
 
 #include <worldgen/core/parallel.h>
@@ -68,12 +69,6 @@ namespace {
 
 constexpr uint64_t kStateMagic = 0x32454154534d4957ull;  // "WIMSTAE2": the solver's last two potentials
 
-void put(std::string& out, const void* p, size_t n) { out.append(static_cast<const char*>(p), n); }
-void put_vector(std::string& out, const std::vector<double>& v) {
-  const uint64_t n = v.size();
-  put(out, &n, sizeof n);
-  put(out, v.data(), n * sizeof(double));
-}
 
 struct Reader {
   const std::string& in;
@@ -101,27 +96,37 @@ std::string Model::save() const {
   return out;
 }
 
-void Model::save_to(std::string& out) const {
-  // the state is tens of megabytes at 250 m cells: reserved whole, so that it is copied once
-  const std::vector<double> psi = m_projection->potential(), psi_prev = m_projection->previous_potential();
-  size_t bytes = sizeof kStateMagic + 4 * sizeof(int64_t) + 2 * sizeof(double);
-  const auto vector_bytes = [](size_t n) { return sizeof(uint64_t) + n * sizeof(double); };
-  for (const auto* f : {&wind.u, &wind.v, &wind.w}) bytes += vector_bytes(f->size());
-  for (const auto* f : {&moist.theta, &moist.qv, &moist.qc, &moist.qr}) bytes += vector_bytes(f->v.size());
-  for (const auto& t : tracers) bytes += vector_bytes(t.v.size());
-  bytes += vector_bytes(precipitation.size()) + vector_bytes(psi.size()) + vector_bytes(psi_prev.size());
-  out.reserve(out.size() + bytes);
-  put(out, &kStateMagic, sizeof kStateMagic);
+// the state's bytes in order, to `put(pointer, bytes)`
+template <typename Put>
+void Model::write_state_bytes(Put&& put) const {
+  const auto put_vector = [&](const std::vector<double>& v) {
+    const uint64_t n = v.size();
+    put(&n, sizeof n);
+    put(v.data(), n * sizeof(double));
+  };
+  put(&kStateMagic, sizeof kStateMagic);
   const int64_t dims[4] = {m_shape.nx, m_shape.ny, m_shape.nz, int64_t(tracers.size())};
-  put(out, dims, sizeof dims);
-  for (const auto* f : {&wind.u, &wind.v, &wind.w}) put_vector(out, *f);
-  for (const auto* f : {&moist.theta, &moist.qv, &moist.qc, &moist.qr}) put_vector(out, f->v);
-  for (const auto& t : tracers) put_vector(out, t.v);
-  put_vector(out, precipitation);
-  put(out, &m_water_in.sum, sizeof m_water_in.sum);
-  put(out, &m_water_in.c, sizeof m_water_in.c);
-  put_vector(out, psi);
-  put_vector(out, psi_prev);
+  put(dims, sizeof dims);
+  for (const auto* f : {&wind.u, &wind.v, &wind.w}) put_vector(*f);
+  for (const auto* f : {&moist.theta, &moist.qv, &moist.qc, &moist.qr}) put_vector(f->v);
+  for (const auto& t : tracers) put_vector(t.v);
+  put_vector(precipitation);
+  put(&m_water_in.sum, sizeof m_water_in.sum);
+  put(&m_water_in.c, sizeof m_water_in.c);
+  put_vector(m_projection->potential());
+  put_vector(m_projection->previous_potential());
+}
+
+void Model::save_to(std::string& out) const {
+  // the state is tens of megabytes at 250 m cells: counted first, so that it is copied once
+  size_t bytes = 0;
+  write_state_bytes([&](const void*, size_t n) { bytes += n; });
+  out.reserve(out.size() + bytes);
+  write_state_bytes([&](const void* p, size_t n) { out.append(static_cast<const char*>(p), n); });
+}
+
+void Model::save_to(std::ostream& out) const {
+  write_state_bytes([&](const void* p, size_t n) { out.write(static_cast<const char*>(p), std::streamsize(n)); });
 }
 
 void Model::restore(const std::string& bytes) {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <functional>
+#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
@@ -98,6 +99,8 @@ class Model {
   std::string save() const;
   /// @brief save()'s bytes appended to `out`, which is grown once to fit them.
   void save_to(std::string& out) const;
+  /// @brief save()'s bytes written to `out` (a file: no copy of them in memory).
+  void save_to(std::ostream& out) const;
   /// @brief Throws std::invalid_argument when the bytes do not fit this model's grid.
   void restore(const std::string& bytes);
 
@@ -106,6 +109,8 @@ class Model {
   Lateral m_lateral;
   SolidMask m_solid;
   BaseState m_base;
+  template <typename Put>
+  void write_state_bytes(Put&& put) const;
   Constants m_k;
   FaceVelocity m_wind_before;  // during a step, the wind it started with (no state between steps)
   bool m_rain = true;

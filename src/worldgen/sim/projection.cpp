@@ -333,8 +333,8 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
 
 PressureProjection::~PressureProjection() = default;
 
-std::vector<double> PressureProjection::potential() const { return m->psi; }
-std::vector<double> PressureProjection::previous_potential() const { return m->psi_prev; }
+const std::vector<double>& PressureProjection::potential() const { return m->psi; }
+const std::vector<double>& PressureProjection::previous_potential() const { return m->psi_prev; }
 
 void PressureProjection::set_potential(const std::vector<double>& psi, const std::vector<double>& previous) {
   if ((!psi.empty() && int64_t(psi.size()) != int64_t(m->n)) || (!previous.empty() && int64_t(previous.size()) != int64_t(m->n)) ||

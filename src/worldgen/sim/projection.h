@@ -52,8 +52,8 @@ class PressureProjection {
   /// @brief The last solve's ψ, one value per fluid cell, and the one before it (empty
   /// before the second solve): the next solve's warm start. A resumed run restores both so
   /// that it continues bit for bit.
-  std::vector<double> potential() const;
-  std::vector<double> previous_potential() const;
+  const std::vector<double>& potential() const;
+  const std::vector<double>& previous_potential() const;
   void set_potential(const std::vector<double>& psi, const std::vector<double>& previous = {});
 
  private:
