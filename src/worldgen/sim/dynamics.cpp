@@ -1,7 +1,9 @@
 #include <worldgen/sim/dynamics.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <worldgen/core/error.h>
@@ -229,9 +231,16 @@ void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, 
   if (base)
     for (double pi : base->exner_cell) lc_pi.push_back(k.Lv / k.cp / pi);
   const auto theta_l = [&](size_t c, int j) { return s.theta.v[c] - lc_pi[size_t(j)] * s.qc.v[c]; };
-  const auto B = [&](int i, int j, int kk) {
+  // a cell's air where the step's vertical motion takes it (or its own), before the moist
+  // parcel's saturation test
+  struct Parcel {
+    double th, qv, qc;
+    bool moist = false;  // a displaced moist parcel: th, qv, qc follow from qt and Tl
+    double qt = 0, thl = 0, Tl = 0;
+  };
+  const auto parcel = [&](int i, int j, int kk) {
     const size_t c = g.index(i, j, kk);
-    double th = s.theta.v[c], qv = s.qv.v[c], qc = s.qc.v[c];
+    Parcel P{s.theta.v[c], s.qv.v[c], s.qc.v[c]};
     const bool below = displacing && j > 0 && !solid.at(i, j - 1, kk), above = displacing && j + 1 < g.ny && !solid.at(i, j + 1, kk);
     if (below || above) {
       // the air where the step's vertical motion takes it: X − dt·v_c·∂X/∂y (centred, one-sided
@@ -240,33 +249,58 @@ void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, 
       const double vc = 0.5 * (displacing->v[displacing->iv(i, j, kk)] + displacing->v[displacing->iv(i, j + 1, kk)]);
       const double span = double((below ? 1 : 0) + (above ? 1 : 0)) * g.dx;
       if (!base) {
-        th -= dt * vc * ((s.theta.v[hi] - s.theta.v[lo]) / span);
+        P.th -= dt * vc * ((s.theta.v[hi] - s.theta.v[lo]) / span);
       } else {
         // moist: the parcel brings its total water q_t and its θ_l, and condenses or
         // evaporates at this cell's pressure, so a saturated updraft warms by its latent heat
         // as it rises (the moist stability), not only by the dry gradient of θ
         const int jl = below ? j - 1 : j, jh = above ? j + 1 : j;
         const double f = dt * vc / span;
-        const double qt = std::max(s.qv.v[c] + s.qc.v[c] - f * ((s.qv.v[hi] + s.qc.v[hi]) - (s.qv.v[lo] + s.qc.v[lo])), 0.0);
-        const double thl = theta_l(c, j) - f * (theta_l(hi, jh) - theta_l(lo, jl));
-        const double pi = base->exner_cell[size_t(j)], p = base->p_cell[size_t(j)], Tl = thl * pi;
-        if (qt <= saturation_mixing_ratio(Tl, p)) {
-          th = thl, qv = qt, qc = 0.0;
-        } else {
-          const Adjusted a = saturation_adjustment(Tl, qt, 0.0, p, k);
-          th = a.T / pi, qv = a.qv, qc = a.qc;
-        }
+        P.moist = true;
+        P.qt = std::max(s.qv.v[c] + s.qc.v[c] - f * ((s.qv.v[hi] + s.qc.v[hi]) - (s.qv.v[lo] + s.qc.v[lo])), 0.0);
+        P.thl = theta_l(c, j) - f * (theta_l(hi, jh) - theta_l(lo, jl));
+        P.Tl = P.thl * base->exner_cell[size_t(j)];
       }
     }
-    const double tv = th * (1.0 + 0.61 * qv), tb = theta_v_bar[size_t(j)];
-    return k.g * (tv - tb) / tb - k.g * (qc + s.qr.v[c]);
+    return P;
+  };
+  // B from the parcel; `qvs_floor`: a value known to be below q_vs(Tl) (or negative), under
+  // which the parcel is unsaturated without its exponential (as in the moist physics,
+  // decision 72: the same branch, the same bytes)
+  const auto B = [&](Parcel P, int i, int j, int kk, double qvs_floor) {
+    const size_t c = g.index(i, j, kk);
+    if (P.moist) {
+      const double pi = base->exner_cell[size_t(j)], p = base->p_cell[size_t(j)];
+      const double qvs = P.qt < qvs_floor ? -1.0 : saturation_mixing_ratio(P.Tl, p);
+      if (qvs < 0.0 || P.qt <= qvs) {
+        P.th = P.thl, P.qv = P.qt, P.qc = 0.0;
+      } else {
+        const Adjusted a = saturation_adjustment(P.Tl, P.qt, 0.0, p, k, qvs);
+        P.th = a.T / pi, P.qv = a.qv, P.qc = a.qc;
+      }
+    }
+    const double tv = P.th * (1.0 + 0.61 * P.qv), tb = theta_v_bar[size_t(j)];
+    return k.g * (tv - tb) / tb - k.g * (P.qc + s.qr.v[c]);
   };
   wg::parallel_for(size_t(g.nz), 1, [&](size_t k0, size_t k1) {
     std::vector<double> slab(size_t(g.nx) * size_t(g.ny));  // B of each fluid cell of a slice, once
+    constexpr int kBlock = 16;
+    std::array<Parcel, kBlock> parcels;
     for (int kk = int(k0); kk < int(k1); ++kk) {
       for (int j = 0; j < g.ny; ++j)
-        for (int i = 0; i < g.nx; ++i)
-          if (!solid.at(i, j, kk)) slab[size_t(j) * size_t(g.nx) + size_t(i)] = B(i, j, kk);
+        for (int i0 = 0; i0 < g.nx; i0 += kBlock) {  // blocks of a row sharing one bound of q_vs
+          const int i1 = std::min(g.nx, i0 + kBlock);
+          double t_min = std::numeric_limits<double>::infinity();
+          for (int i = i0; i < i1; ++i) {
+            if (solid.at(i, j, kk)) continue;
+            parcels[size_t(i - i0)] = parcel(i, j, kk);
+            if (parcels[size_t(i - i0)].moist) t_min = std::min(t_min, parcels[size_t(i - i0)].Tl);
+          }
+          // q_vs increases with T; the margin 1e-9 is far above its rounding
+          const double floor = base && t_min >= 150.0 && t_min < 400.0 ? saturation_mixing_ratio(t_min, base->p_cell[size_t(j)]) * (1.0 - 1e-9) : -1.0;
+          for (int i = i0; i < i1; ++i)
+            if (!solid.at(i, j, kk)) slab[size_t(j) * size_t(g.nx) + size_t(i)] = B(parcels[size_t(i - i0)], i, j, kk, floor);
+        }
       for (int j = 1; j < g.ny; ++j)
         for (int i = 0; i < g.nx; ++i) {
           if (solid.at(i, j, kk) || solid.at(i, j - 1, kk)) continue;
