@@ -37,6 +37,41 @@ double sum(const std::vector<double>& v) {
   return s;
 }
 
+TEST(Microphysics, ClearAirSkippedByItsBlocksBoundIsDecidedAsTheAdjustmentDecides) {
+  // clear cells of one row, warm and cold side by side in each block of 16, some far below
+  // saturation, some just below, some just above: each must end as the adjustment alone
+  // (SPEC's values are tested on it) takes it, bit for bit, whatever the block's bound skips
+  const GridShape g = shape(40, 3, 2);
+  const SolidMask solid(g);
+  const BaseState b = base_state(g);
+  MoistState s(g);
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const size_t c = g.index(i, j, k);
+        s.theta.v[c] = i % 5 == 0 ? 272.0 : 296.0 + 0.1 * i;  // a cold cell in every five
+        const double T = s.theta.v[c] * b.exner_cell[size_t(j)];
+        const double rh[4] = {0.3, 0.999999, 1.000001, 0.9};
+        s.qv.v[c] = rh[(i + k) % 4] * saturation_mixing_ratio(T, b.p_cell[size_t(j)]);
+      }
+  const MoistState start = s;
+  std::vector<double> precip(size_t(g.nx * g.nz), 0.0);
+  microphysics_step(s, solid, b, 10.0, precip, Constants{}, false, 0.0);
+  int condensed = 0;
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const size_t c = g.index(i, j, k);
+        const double pi = b.exner_cell[size_t(j)];
+        const Adjusted a = saturation_adjustment(start.theta.v[c] * pi, start.qv.v[c], 0.0, b.p_cell[size_t(j)]);
+        EXPECT_EQ(s.qv.v[c], a.qv) << i << " " << j << " " << k;
+        EXPECT_EQ(s.qc.v[c], a.qc) << i << " " << j << " " << k;
+        EXPECT_EQ(s.theta.v[c], a.T / pi) << i << " " << j << " " << k;
+        condensed += a.qc > 0.0;
+      }
+  EXPECT_GT(condensed, 10);  // the supersaturated cells did condense
+}
+
 TEST(Microphysics, ThePiecesInAnyOrderGiveTheStepsBytes) {
   // the model hands layers to whichever thread is free (decision 74): phase changes in any
   // order, then sedimentation in any order, must be the one-call step exactly
