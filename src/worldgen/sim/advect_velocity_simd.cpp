@@ -1,6 +1,7 @@
 // The wind's semi-Lagrangian step (dynamics.cpp, SPEC.md §7a) on rows of faces with Highway,
 // dispatched at run time: the lanes are consecutive faces of a row, the trilinear samples'
-// corners come from gathers. Open sides only (every lattice axis clamps); periodic winds and
+// corners come from loads and permutes where the lanes share their rows, else from gathers
+// (decision 76). Open sides only (every lattice axis clamps); periodic winds and
 // the rows' last faces that fill no vector take the scalar path. Lane by lane it is the
 // scalar path's arithmetic in its order — the same clamps, truncations, products and sums,
 // compiled without contraction into fused multiply–adds (the file's -ffp-contract=off) — so
@@ -9,6 +10,8 @@
 #define HWY_TARGET_INCLUDE "worldgen/sim/advect_velocity_simd.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
+
+#include <algorithm>
 
 #include <worldgen/sim/advect_velocity_simd.h>
 
@@ -41,21 +44,63 @@ HWY_INLINE V at(D d, const SlLattice& L, V row, V col) {
   return hn::GatherIndex(d, L.v, hn::ConvertTo(DI(), hn::Add(row, col)));
 }
 
-// Lattice::trilinear: the eight corners in the order c = 0 … 7, each ((w_x · w_y) · w_z) · value
+// a[idx] for idx in [0, 2N) of the 2N values a0 ‖ a1 (a two-register permute on AVX-512)
+HWY_INLINE V lookup2(D d, V a0, V a1, hn::Vec<DI> idx) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  (void)d;
+  return V{_mm512_permutex2var_pd(a0.raw, idx.raw, a1.raw)};
+#else
+  const DI di;
+  const hn::Vec<DI> n = hn::Set(di, int64_t(hn::Lanes(d)));
+  const auto in = hn::IndicesFromVec(d, hn::IfThenElse(hn::Lt(idx, n), idx, hn::Sub(idx, n)));
+  return hn::IfThenElse(hn::RebindMask(d, hn::Lt(idx, n)), hn::TableLookupLanes(a0, in), hn::TableLookupLanes(a1, in));
+#endif
+}
+
+// Lattice::trilinear: the eight corners in the order c = 0 … 7, each ((w_x · w_y) · w_z) · value.
+// Where the lanes share their rows along y and z (the usual case: a back-trace moves less
+// than a cell, and neighbouring faces the same way) and their x corners lie within 2N points,
+// the corners come from two loads of each of the four rows and a permute, not from gathers
+// (slow on every x86 core); the same values, so the same bytes.
 HWY_INLINE V trilinear(D d, const SlLattice& L, const AxisV& ax, const AxisV& ay, const AxisV& az) {
-  const V n0 = hn::Set(d, double(L.n[0])), n1 = hn::Set(d, double(L.n[1])), one = hn::Set(d, 1.0);
-  const V r00 = hn::Mul(hn::Add(hn::Mul(az.lo, n1), ay.lo), n0), r10 = hn::Mul(hn::Add(hn::Mul(az.lo, n1), ay.hi), n0);
-  const V r01 = hn::Mul(hn::Add(hn::Mul(az.hi, n1), ay.lo), n0), r11 = hn::Mul(hn::Add(hn::Mul(az.hi, n1), ay.hi), n0);
-  const V x0 = hn::Sub(one, ax.f), x1 = ax.f, y0 = hn::Sub(one, ay.f), y1 = ay.f, z0 = hn::Sub(one, az.f), z1 = az.f;
+  const V x0 = hn::Sub(hn::Set(d, 1.0), ax.f), x1 = ax.f, y0 = hn::Sub(hn::Set(d, 1.0), ay.f), y1 = ay.f;
+  const V z0 = hn::Sub(hn::Set(d, 1.0), az.f), z1 = az.f;
+  const V w000 = hn::Mul(hn::Mul(x0, y0), z0), w100 = hn::Mul(hn::Mul(x1, y0), z0), w010 = hn::Mul(hn::Mul(x0, y1), z0);
+  const V w110 = hn::Mul(hn::Mul(x1, y1), z0), w001 = hn::Mul(hn::Mul(x0, y0), z1), w101 = hn::Mul(hn::Mul(x1, y0), z1);
+  const V w011 = hn::Mul(hn::Mul(x0, y1), z1), w111 = hn::Mul(hn::Mul(x1, y1), z1);
+  V c[8];
+  const size_t N = hn::Lanes(d);
+  const double ylo = hn::GetLane(ay.lo), zlo = hn::GetLane(az.lo);
+  const double xfirst = hn::GetLane(hn::MinOfLanes(d, ax.lo)), xlast = hn::GetLane(hn::MaxOfLanes(d, ax.hi));
+  const double base = std::min(xfirst, double(L.n[0]) - double(2 * N));
+  if (base >= 0.0 && xlast - base < double(2 * N) && hn::AllTrue(d, hn::Eq(ay.lo, hn::Set(d, ylo))) &&
+      hn::AllTrue(d, hn::Eq(az.lo, hn::Set(d, zlo)))) {
+    const double yhi = hn::GetLane(ay.hi), zhi = hn::GetLane(az.hi);  // min(lo + 1, n − 1): shared with lo
+    const auto il = hn::ConvertTo(DI(), hn::Sub(ax.lo, hn::Set(d, base))), ih = hn::ConvertTo(DI(), hn::Sub(ax.hi, hn::Set(d, base)));
+    const size_t n0 = size_t(L.n[0]), n1 = size_t(L.n[1]), b = size_t(base);
+    const double* rows[4] = {L.v + (size_t(zlo) * n1 + size_t(ylo)) * n0 + b, L.v + (size_t(zlo) * n1 + size_t(yhi)) * n0 + b,
+                             L.v + (size_t(zhi) * n1 + size_t(ylo)) * n0 + b, L.v + (size_t(zhi) * n1 + size_t(yhi)) * n0 + b};
+    for (int r = 0; r < 4; ++r) {
+      const V a0 = hn::LoadU(d, rows[r]), a1 = hn::LoadU(d, rows[r] + N);
+      c[2 * r] = lookup2(d, a0, a1, il);
+      c[2 * r + 1] = lookup2(d, a0, a1, ih);
+    }
+  } else {
+    const V n0 = hn::Set(d, double(L.n[0])), n1 = hn::Set(d, double(L.n[1]));
+    const V r00 = hn::Mul(hn::Add(hn::Mul(az.lo, n1), ay.lo), n0), r10 = hn::Mul(hn::Add(hn::Mul(az.lo, n1), ay.hi), n0);
+    const V r01 = hn::Mul(hn::Add(hn::Mul(az.hi, n1), ay.lo), n0), r11 = hn::Mul(hn::Add(hn::Mul(az.hi, n1), ay.hi), n0);
+    c[0] = at(d, L, r00, ax.lo), c[1] = at(d, L, r00, ax.hi), c[2] = at(d, L, r10, ax.lo), c[3] = at(d, L, r10, ax.hi);
+    c[4] = at(d, L, r01, ax.lo), c[5] = at(d, L, r01, ax.hi), c[6] = at(d, L, r11, ax.lo), c[7] = at(d, L, r11, ax.hi);
+  }
   V r = hn::Zero(d);
-  r = hn::Add(r, hn::Mul(hn::Mul(hn::Mul(x0, y0), z0), at(d, L, r00, ax.lo)));
-  r = hn::Add(r, hn::Mul(hn::Mul(hn::Mul(x1, y0), z0), at(d, L, r00, ax.hi)));
-  r = hn::Add(r, hn::Mul(hn::Mul(hn::Mul(x0, y1), z0), at(d, L, r10, ax.lo)));
-  r = hn::Add(r, hn::Mul(hn::Mul(hn::Mul(x1, y1), z0), at(d, L, r10, ax.hi)));
-  r = hn::Add(r, hn::Mul(hn::Mul(hn::Mul(x0, y0), z1), at(d, L, r01, ax.lo)));
-  r = hn::Add(r, hn::Mul(hn::Mul(hn::Mul(x1, y0), z1), at(d, L, r01, ax.hi)));
-  r = hn::Add(r, hn::Mul(hn::Mul(hn::Mul(x0, y1), z1), at(d, L, r11, ax.lo)));
-  r = hn::Add(r, hn::Mul(hn::Mul(hn::Mul(x1, y1), z1), at(d, L, r11, ax.hi)));
+  r = hn::Add(r, hn::Mul(w000, c[0]));
+  r = hn::Add(r, hn::Mul(w100, c[1]));
+  r = hn::Add(r, hn::Mul(w010, c[2]));
+  r = hn::Add(r, hn::Mul(w110, c[3]));
+  r = hn::Add(r, hn::Mul(w001, c[4]));
+  r = hn::Add(r, hn::Mul(w101, c[5]));
+  r = hn::Add(r, hn::Mul(w011, c[6]));
+  r = hn::Add(r, hn::Mul(w111, c[7]));
   return r;
 }
 
@@ -94,12 +139,20 @@ size_t SlRow(const SlLattices& L, int kind, int j, int k, double c, double hc, d
     const V vrow0 = hn::Set(d, double(idx(L.lv, 0, j, k))), vrow1 = hn::Set(d, double(idx(L.lv, 0, j + 1, k)));
     const V wrow0 = hn::Set(d, double(idx(L.lw, 0, j, k))), wrow1 = hn::Set(d, double(idx(L.lw, 0, j, k + 1)));
     const V xmax = hn::Set(d, double(nx - 1)), qy = hn::Set(d, j + 0.5), qz = hn::Set(d, k + 0.5);
+    const double *v0 = L.lv.v + idx(L.lv, 0, j, k), *v1 = L.lv.v + idx(L.lv, 0, j + 1, k);
+    const double *w0 = L.lw.v + idx(L.lw, 0, j, k), *w1 = L.lw.v + idx(L.lw, 0, j, k + 1);
     for (; i + N <= count; i += N) {
       const V qx = hn::Add(iota, hn::Set(d, double(i)));
       const V x0 = hn::Max(hn::Sub(qx, hn::Set(d, 1.0)), zero), x1 = hn::Min(qx, xmax);  // fix(i − 1), fix(i)
       const V v1x = own(d, hn::LoadU(d, u + i));
-      const V v1y = mean4(d, at(d, L.lv, vrow0, x0), at(d, L.lv, vrow0, x1), at(d, L.lv, vrow1, x0), at(d, L.lv, vrow1, x1));
-      const V v1z = mean4(d, at(d, L.lw, wrow0, x0), at(d, L.lw, wrow0, x1), at(d, L.lw, wrow1, x0), at(d, L.lw, wrow1, x1));
+      V v1y, v1z;
+      if (i >= 1 && i + N <= size_t(nx)) {  // no clamp in the vector: x0 = i − 1 + lane, x1 = i + lane
+        v1y = mean4(d, hn::LoadU(d, v0 + i - 1), hn::LoadU(d, v0 + i), hn::LoadU(d, v1 + i - 1), hn::LoadU(d, v1 + i));
+        v1z = mean4(d, hn::LoadU(d, w0 + i - 1), hn::LoadU(d, w0 + i), hn::LoadU(d, w1 + i - 1), hn::LoadU(d, w1 + i));
+      } else {
+        v1y = mean4(d, at(d, L.lv, vrow0, x0), at(d, L.lv, vrow0, x1), at(d, L.lv, vrow1, x0), at(d, L.lv, vrow1, x1));
+        v1z = mean4(d, at(d, L.lw, wrow0, x0), at(d, L.lw, wrow0, x1), at(d, L.lw, wrow1, x0), at(d, L.lw, wrow1, x1));
+      }
       hn::StoreU(foot_sample(d, L, L.lu, qx, qy, qz, v1x, v1y, v1z, c, hc), d, out + i);
     }
   } else if (kind == 1) {  // v faces (i, j, k) at (i + ½, j, k + ½)

@@ -115,6 +115,32 @@ TEST(Dynamics, SimdRowsGiveTheScalarLoopsBytes) {
   EXPECT_NE(std::memcmp(a.u.data(), u.u.data(), u.u.size() * sizeof(double)), 0);  // it moved
 }
 
+// The same on rows long enough for the lanes' corners to come from two loads and a permute
+// where the lanes share their rows along y and z (a smooth wind moving less than a cell), and
+// from gathers where they do not (the wind's sign changes along the rows, and a rough patch
+// moves some faces more than a cell): every kind of vector, the same bytes as the scalar loops.
+TEST(Dynamics, SimdRowsOfSharedRowsGiveTheScalarLoopsBytes) {
+  const GridShape s{45, 9, 11, 100.0, Vec3d(0.0)};
+  FaceVelocity u(s);
+  const auto smooth = [&](double i, double j, double k, double a) { return a * std::sin(0.21 * i + 0.7 * j) * std::cos(0.33 * k + 0.4 * i); };
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i <= s.nx; ++i) u.u[u.iu(i, j, k)] = 2.0 + smooth(i, j, k, 3.0);
+  for (int k = 0; k < s.nz; ++k)
+    for (int j = 0; j <= s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) u.v[u.iv(i, j, k)] = smooth(i + 3, j, k, 2.5);
+  for (int k = 0; k <= s.nz; ++k)
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) u.w[u.iw(i, j, k)] = -1.0 + smooth(i, j + 1, k, 2.0);
+  for (int i = 20; i < 26; ++i) u.v[u.iv(i, 4, 5)] = 30.0, u.w[u.iw(i, 3, 6)] = -25.0;  // 3 cells a step
+  FaceVelocity a = u, b = u;
+  advect_velocity(a, Lateral::Open, 10.0, true);
+  advect_velocity(b, Lateral::Open, 10.0, false);
+  for (const auto& [x, y] : {std::pair{&a.u, &b.u}, std::pair{&a.v, &b.v}, std::pair{&a.w, &b.w}})
+    EXPECT_EQ(std::memcmp(x->data(), y->data(), x->size() * sizeof(double)), 0);
+  EXPECT_NE(std::memcmp(a.v.data(), u.v.data(), u.v.size() * sizeof(double)), 0);  // it moved
+}
+
 TEST(Dynamics, BuoyancyFromWarmthAndFromLoading) {
   const GridShape s{1, 4, 1, 100.0, Vec3d(0.0)};
   const SolidMask solid(s);
