@@ -161,7 +161,8 @@ void check_inputs(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
 
 /// Mass fluxes F = ρ₀_face u dx² dt on every face open to flux (zero elsewhere) and which of
 /// each face's outer neighbours are there.
-Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
+// `flags`: also the faces' flags (ox, oy, oz), which only the stages read
+Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt, bool flags = true) {
   check_inputs(vel, d, dt);
   Setup st;
   st.s = vel.shape;
@@ -175,9 +176,11 @@ Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
   st.fx.assign(vel.u.size(), 0.0);
   st.fy.assign(vel.v.size(), 0.0);
   st.fz.assign(vel.w.size(), 0.0);
-  st.ox.assign(vel.u.size(), 0);
-  st.oy.assign(vel.v.size(), 0);
-  st.oz.assign(vel.w.size(), 0);
+  if (flags) {
+    st.ox.assign(vel.u.size(), 0);
+    st.oy.assign(vel.v.size(), 0);
+    st.oz.assign(vel.w.size(), 0);
+  }
   st.inv_mass.resize(size_t(ny));
   for (int j = 0; j < ny; ++j) st.inv_mass[size_t(j)] = 1.0 / (d.base->rho_cell[size_t(j)] * s.cell_volume());
   const double area_dt = s.dx * s.dx * dt;
@@ -203,15 +206,14 @@ Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
         std::copy_n(&there[row], nx, pad.begin() + 2);
         for (int e : {-2, -1, nx, nx + 1}) pad[size_t(e + 2)] = st.px ? there[row + size_t(along(e, nx, true))] : 0;
         double* F = &st.fx[st.ux(0, j, k)];
-        uint8_t* ok = &st.ox[st.ux(0, j, k)];
+        uint8_t* ok = flags ? &st.ox[st.ux(0, j, k)] : nullptr;
         const double* u = &vel.u[vel.iu(0, j, k)];
-        for (int i = 0; i <= nx; ++i) {
-          F[i] = pad[size_t(i) + 1] && pad[size_t(i) + 2] ? m * u[i] : 0.0;
-          ok[i] = uint8_t(pad[size_t(i)] | pad[size_t(i) + 3] << 1);
-        }
+        for (int i = 0; i <= nx; ++i) F[i] = pad[size_t(i) + 1] && pad[size_t(i) + 2] ? m * u[i] : 0.0;
+        if (flags)
+          for (int i = 0; i <= nx; ++i) ok[i] = uint8_t(pad[size_t(i)] | pad[size_t(i) + 3] << 1);
         if (st.px) {  // the face nx is the face 0
           F[nx] = F[0];
-          ok[nx] = ok[0];
+          if (flags) ok[nx] = ok[0];
         } else {  // an open side's face is closed only by its one cell
           F[0] = pad[2] ? m * u[0] : 0.0;
           F[nx] = pad[size_t(nx) + 1] ? m * u[nx] : 0.0;
@@ -224,23 +226,21 @@ Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
           const uint8_t* tRR = j + 1 < ny ? tR + nx : none.data();
           const double* v = &vel.v[vel.iv(0, j, k)];
           const double mf = rf[size_t(j)] * area_dt;
-          for (int i = 0; i < nx; ++i) {
-            st.fy[st.vy(i, j, k)] = tL[i] && tR[i] ? mf * v[i] : 0.0;
-            st.oy[st.vy(i, j, k)] = uint8_t(tLL[i] | tRR[i] << 1);
-          }
+          for (int i = 0; i < nx; ++i) st.fy[st.vy(i, j, k)] = tL[i] && tR[i] ? mf * v[i] : 0.0;
+          if (flags)
+            for (int i = 0; i < nx; ++i) st.oy[st.vy(i, j, k)] = uint8_t(tLL[i] | tRR[i] << 1);
         }
         // z faces of layer k (and of layer nz, by the last slab); Periodic: layer nz is layer 0
         for (int kk = k; kk <= (k + 1 == nz ? nz : k); ++kk) {
           const Stencil t = stencil(kk, nz, st.pz);
-          auto flags = [&](int c, const std::vector<uint8_t>& missing) {
+          auto layer_of = [&](int c, const std::vector<uint8_t>& missing) {
             return c >= 0 ? &there[s.index(0, j, c)] : missing.data();
           };
-          const uint8_t *tLL = flags(t.LL, none), *tL = flags(t.L, ones), *tR = flags(t.R, ones), *tRR = flags(t.RR, none);
+          const uint8_t *tLL = layer_of(t.LL, none), *tL = layer_of(t.L, ones), *tR = layer_of(t.R, ones), *tRR = layer_of(t.RR, none);
           const double* w = &vel.w[vel.iw(0, j, kk < nz || !st.pz ? kk : 0)];
-          for (int i = 0; i < nx; ++i) {
-            st.fz[st.wz(i, j, kk)] = tL[i] && tR[i] ? m * w[i] : 0.0;
-            st.oz[st.wz(i, j, kk)] = uint8_t(tLL[i] | tRR[i] << 1);
-          }
+          for (int i = 0; i < nx; ++i) st.fz[st.wz(i, j, kk)] = tL[i] && tR[i] ? m * w[i] : 0.0;
+          if (flags)
+            for (int i = 0; i < nx; ++i) st.oz[st.wz(i, j, kk)] = uint8_t(tLL[i] | tRR[i] << 1);
         }
       }
   });
@@ -504,7 +504,7 @@ double step(const Setup& st, ScalarField& field, const InflowValue& inflow, int 
 }  // namespace
 
 double max_courant(const FaceVelocity& vel, const AdvectDomain& domain, double dt) {
-  const Setup st = make_setup(vel, domain, dt);
+  const Setup st = make_setup(vel, domain, dt, false);
   const GridShape& s = st.s;
   std::vector<double> slab(size_t(s.nz), 0.0);
   parallel_for(size_t(s.nz), 1, [&](size_t k0, size_t k1) {

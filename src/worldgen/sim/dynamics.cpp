@@ -286,12 +286,46 @@ void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, 
     std::vector<double> slab(size_t(g.nx) * size_t(g.ny));  // B of each fluid cell of a slice, once
     constexpr int kBlock = 16;
     std::array<Parcel, kBlock> parcels;
+    // a moist row whose cells and both neighbouring rows are all air: its parcels' q_t, θ_l and
+    // T_l in loops over the row (they vectorise), in `parcel`'s expressions and order
+    std::vector<double> row_qt(size_t(g.nx)), row_thl(size_t(g.nx)), row_tl(size_t(g.nx));
+    std::vector<uint8_t> air_row(size_t(g.ny));
+    const size_t nx = size_t(g.nx);
     for (int kk = int(k0); kk < int(k1); ++kk) {
-      for (int j = 0; j < g.ny; ++j)
+      for (int j = 0; j < g.ny; ++j) {
+        const uint8_t* r = solid.solid.data() + g.index(0, j, kk);
+        air_row[size_t(j)] = uint8_t(std::none_of(r, r + nx, [](uint8_t v) { return v != 0; }));
+      }
+      for (int j = 0; j < g.ny; ++j) {
+        const bool whole = displacing && base && j > 0 && j + 1 < g.ny && air_row[size_t(j) - 1] && air_row[size_t(j)] && air_row[size_t(j) + 1];
+        if (whole) {
+          const size_t row = g.index(0, j, kk);
+          const double *th = s.theta.v.data() + row, *qv = s.qv.v.data() + row, *qc = s.qc.v.data() + row;
+          const double *vlo = displacing->v.data() + displacing->iv(0, j, kk), *vhi = displacing->v.data() + displacing->iv(0, j + 1, kk);
+          const double span = 2.0 * g.dx, lc = lc_pi[size_t(j)], lcl = lc_pi[size_t(j) - 1], lch = lc_pi[size_t(j) + 1];
+          const double pi = base->exner_cell[size_t(j)];
+          const ptrdiff_t up = ptrdiff_t(nx);
+          for (size_t i = 0; i < nx; ++i) {
+            const double vc = 0.5 * (vlo[i] + vhi[i]);
+            const double f = dt * vc / span;
+            row_qt[i] = std::max(qv[i] + qc[i] - f * ((qv[i + up] + qc[i + up]) - (qv[i - up] + qc[i - up])), 0.0);
+            const double thl = (th[i] - lc * qc[i]) - f * ((th[i + up] - lch * qc[i + up]) - (th[i - up] - lcl * qc[i - up]));
+            row_thl[i] = thl;
+            row_tl[i] = thl * pi;
+          }
+        }
         for (int i0 = 0; i0 < g.nx; i0 += kBlock) {  // blocks of a row sharing one bound of q_vs
           const int i1 = std::min(g.nx, i0 + kBlock);
           double t_min = std::numeric_limits<double>::infinity();
           for (int i = i0; i < i1; ++i) {
+            if (whole) {
+              const size_t c = g.index(i, j, kk);
+              Parcel& P = parcels[size_t(i - i0)];
+              P = Parcel{s.theta.v[c], s.qv.v[c], s.qc.v[c]};
+              P.moist = true, P.qt = row_qt[size_t(i)], P.thl = row_thl[size_t(i)], P.Tl = row_tl[size_t(i)];
+              t_min = std::min(t_min, P.Tl);
+              continue;
+            }
             if (solid.at(i, j, kk)) continue;
             parcels[size_t(i - i0)] = parcel(i, j, kk);
             if (parcels[size_t(i - i0)].moist) t_min = std::min(t_min, parcels[size_t(i - i0)].Tl);
@@ -301,6 +335,7 @@ void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, 
           for (int i = i0; i < i1; ++i)
             if (!solid.at(i, j, kk)) slab[size_t(j) * size_t(g.nx) + size_t(i)] = B(parcels[size_t(i - i0)], i, j, kk, floor);
         }
+      }
       for (int j = 1; j < g.ny; ++j)
         for (int i = 0; i < g.nx; ++i) {
           if (solid.at(i, j, kk) || solid.at(i, j - 1, kk)) continue;
