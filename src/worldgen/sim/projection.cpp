@@ -66,6 +66,9 @@ struct PressureProjection::Impl {
   // the sides again (0 in solids); and the solid cells, in order
   std::vector<uint8_t> face_mask;
   std::vector<size_t> solid_cells;
+  // per row (k·ny + j): every cell is air with all six faces in `faces` (the usual row), so
+  // that the per-row loops run without the mask's branches (they vectorise)
+  std::vector<uint8_t> open_row;
   std::vector<double> rhs, guess;  // project()'s b and x, per cell, kept between steps
   HYPRE_StructGrid grid = nullptr;
   HYPRE_StructStencil stencil = nullptr;
@@ -162,6 +165,19 @@ struct PressureProjection::Impl {
     return d;
   }
 
+  // net_outflow of a cell whose six faces are all in the mask: the same sums in the same order
+  static double net_outflow_open(const RowFaces& r, int i) {
+    double d = 0.0;
+    d += -1.0 * r.rho_c * r.ux[i];
+    d += 1.0 * r.rho_c * r.ux[i + 1];
+    d += -1.0 * r.rho_lo * r.vlo[i];
+    d += 1.0 * r.rho_hi * r.vhi[i];
+    d += -1.0 * r.rho_c * r.wlo[i];
+    d += 1.0 * r.rho_c * r.whi[i];
+    return d;
+  }
+  bool open(int j, int k) const { return open_row[size_t(k) * size_t(s.ny) + size_t(j)] != 0; }
+
   // visits every face of fluid cell (i, j, k) that is not a wall or a solid's: f(neighbour
   // cell index or −1 for an open outside, ρ₀ of the face, the face's velocity in u (null when
   // u is), sign: +1 on the cell's + side, whether the neighbour is outside, the face's stencil
@@ -220,6 +236,12 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
         m->faces(i, j, k, static_cast<const FaceVelocity*>(nullptr),
                  [&](int64_t, double, const double*, double, bool, int entry) { m->face_mask[c] |= uint8_t(1u << (entry - 1)); });
       }
+  m->open_row.assign(size_t(shape.ny) * size_t(shape.nz), 0);
+  for (int k = 0; k < shape.nz; ++k)
+    for (int j = 0; j < shape.ny; ++j) {
+      const uint8_t* f = m->face_mask.data() + shape.index(0, j, k);
+      m->open_row[size_t(k) * size_t(shape.ny) + size_t(j)] = uint8_t(std::all_of(f, f + shape.nx, [](uint8_t v) { return v == 63u; }));
+    }
   m->tolerance = tolerance;
   if (divergence_tolerance > 0.0 && m->n > 0) {
     // ‖b‖₂ of a divergence δ (m/s) in every cell at the mean density
@@ -380,6 +402,10 @@ double PressureProjection::max_divergence(const FaceVelocity& u) const {
     for (int j = 0; j < s.ny; ++j) {
       const Impl::RowFaces rf = m->row_faces(u, j, k);
       const size_t row = s.index(0, j, k);
+      if (m->open(j, k)) {
+        for (int i = 0; i < s.nx; ++i) worst = std::max(worst, std::fabs(Impl::net_outflow_open(rf, i)) / rf.rho_c);
+        continue;
+      }
       for (int i = 0; i < s.nx; ++i) {
         if (m->row[row + size_t(i)] < 0) continue;
         const double d = Impl::net_outflow(rf, i, m->face_mask[row + size_t(i)]);
@@ -443,6 +469,18 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
     for (int j = 0; j < s.ny; ++j) {
       const Impl::RowFaces rf = m->row_faces(u, j, k);
       const size_t row = s.index(0, j, k);
+      if (one && m->open(j, k)) {  // every cell an unknown, in order from the row's first
+        const size_t r0 = size_t(m->row[row]);
+        double* br = b.data() + row;
+        double* xr = x.data() + row;
+        for (int i = 0; i < s.nx; ++i) br[i] = -Impl::net_outflow_open(rf, i);
+        if (!psi) std::fill_n(xr, s.nx, 0.0);
+        else if (!prev) std::copy_n(psi + r0, s.nx, xr);
+        else
+          for (int i = 0; i < s.nx; ++i) xr[i] = 2.0 * psi[r0 + size_t(i)] - prev[r0 + size_t(i)];
+        for (int i = 0; i < s.nx; ++i) sum0 += br[i];
+        continue;
+      }
       for (int i = 0; i < s.nx; ++i) {
         const size_t c = row + size_t(i);
         const int64_t r = m->row[c];
