@@ -300,16 +300,17 @@ void add_buoyancy(FaceVelocity& u, const MoistState& s, const SolidMask& solid, 
         const bool whole = displacing && base && j > 0 && j + 1 < g.ny && air_row[size_t(j) - 1] && air_row[size_t(j)] && air_row[size_t(j) + 1];
         if (whole) {
           const size_t row = g.index(0, j, kk);
+          // the row (j), the one below (j − 1) and the one above (j + 1)
           const double *th = s.theta.v.data() + row, *qv = s.qv.v.data() + row, *qc = s.qc.v.data() + row;
+          const double *th_b = th - nx, *qv_b = qv - nx, *qc_b = qc - nx, *th_a = th + nx, *qv_a = qv + nx, *qc_a = qc + nx;
           const double *vlo = displacing->v.data() + displacing->iv(0, j, kk), *vhi = displacing->v.data() + displacing->iv(0, j + 1, kk);
           const double span = 2.0 * g.dx, lc = lc_pi[size_t(j)], lcl = lc_pi[size_t(j) - 1], lch = lc_pi[size_t(j) + 1];
           const double pi = base->exner_cell[size_t(j)];
-          const ptrdiff_t up = ptrdiff_t(nx);
           for (size_t i = 0; i < nx; ++i) {
             const double vc = 0.5 * (vlo[i] + vhi[i]);
             const double f = dt * vc / span;
-            row_qt[i] = std::max(qv[i] + qc[i] - f * ((qv[i + up] + qc[i + up]) - (qv[i - up] + qc[i - up])), 0.0);
-            const double thl = (th[i] - lc * qc[i]) - f * ((th[i + up] - lch * qc[i + up]) - (th[i - up] - lcl * qc[i - up]));
+            row_qt[i] = std::max(qv[i] + qc[i] - f * ((qv_a[i] + qc_a[i]) - (qv_b[i] + qc_b[i])), 0.0);
+            const double thl = (th[i] - lc * qc[i]) - f * ((th_a[i] - lch * qc_a[i]) - (th_b[i] - lcl * qc_b[i]));
             row_thl[i] = thl;
             row_tl[i] = thl * pi;
           }
