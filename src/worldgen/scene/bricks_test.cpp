@@ -82,6 +82,7 @@ class BrickedBuild : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir = fs::temp_directory_path() / fmt::format("wg_bricks_{}", ::getpid());
+    fs::remove_all(dir);  // what an aborted run of an earlier process with this pid left
     fs::create_directories(dir);
     scene = std::make_unique<Scene>(parse_scene(kScene, dir / "bricks.toml"));
     BuildOptions whole, bricks;
