@@ -165,17 +165,8 @@ struct PressureProjection::Impl {
     return d;
   }
 
-  // net_outflow of a cell whose six faces are all in the mask: the same sums in the same order
-  static double net_outflow_open(const RowFaces& r, int i) {
-    double d = 0.0;
-    d += -1.0 * r.rho_c * r.ux[i];
-    d += 1.0 * r.rho_c * r.ux[i + 1];
-    d += -1.0 * r.rho_lo * r.vlo[i];
-    d += 1.0 * r.rho_hi * r.vhi[i];
-    d += -1.0 * r.rho_c * r.wlo[i];
-    d += 1.0 * r.rho_c * r.whi[i];
-    return d;
-  }
+  // the mask of a cell whose six faces are all in `faces` (net_outflow then folds its tests away)
+  static constexpr uint8_t kAllFaces = 63u;
   bool open(int j, int k) const { return open_row[size_t(k) * size_t(s.ny) + size_t(j)] != 0; }
 
   // visits every face of fluid cell (i, j, k) that is not a wall or a solid's: f(neighbour
@@ -240,7 +231,7 @@ PressureProjection::PressureProjection(const GridShape& shape, const SolidMask& 
   for (int k = 0; k < shape.nz; ++k)
     for (int j = 0; j < shape.ny; ++j) {
       const uint8_t* f = m->face_mask.data() + shape.index(0, j, k);
-      m->open_row[size_t(k) * size_t(shape.ny) + size_t(j)] = uint8_t(std::all_of(f, f + shape.nx, [](uint8_t v) { return v == 63u; }));
+      m->open_row[size_t(k) * size_t(shape.ny) + size_t(j)] = uint8_t(std::all_of(f, f + shape.nx, [](uint8_t v) { return v == Impl::kAllFaces; }));
     }
   m->tolerance = tolerance;
   if (divergence_tolerance > 0.0 && m->n > 0) {
@@ -403,7 +394,7 @@ double PressureProjection::max_divergence(const FaceVelocity& u) const {
       const Impl::RowFaces rf = m->row_faces(u, j, k);
       const size_t row = s.index(0, j, k);
       if (m->open(j, k)) {
-        for (int i = 0; i < s.nx; ++i) worst = std::max(worst, std::fabs(Impl::net_outflow_open(rf, i)) / rf.rho_c);
+        for (int i = 0; i < s.nx; ++i) worst = std::max(worst, std::fabs(Impl::net_outflow(rf, i, Impl::kAllFaces)) / rf.rho_c);
         continue;
       }
       for (int i = 0; i < s.nx; ++i) {
@@ -473,7 +464,7 @@ ProjectionStats PressureProjection::project(FaceVelocity& u) {
         const size_t r0 = size_t(m->row[row]);
         double* br = b.data() + row;
         double* xr = x.data() + row;
-        for (int i = 0; i < s.nx; ++i) br[i] = -Impl::net_outflow_open(rf, i);
+        for (int i = 0; i < s.nx; ++i) br[i] = -Impl::net_outflow(rf, i, Impl::kAllFaces);
         if (!psi) std::fill_n(xr, s.nx, 0.0);
         else if (!prev) std::copy_n(psi + r0, s.nx, xr);
         else
