@@ -14,6 +14,7 @@
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
 #include <worldgen/core/message.h>
+#include <worldgen/core/parallel.h>
 #include <worldgen/core/rng.h>
 #include <worldgen/volume/grids_impl.h>
 
@@ -163,33 +164,49 @@ typename GridT::Ptr dense_to_grid(const DenseLayout& l, const DenseGrid& d, Valu
 
 }  // namespace
 
-void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vector<DenseGrid>& grids,
-                     const std::map<std::string, std::string>& meta) {
+struct DenseVdb::Impl {
+  openvdb::GridPtrVec grids;
+  openvdb::MetaMap meta;
+};
+
+DenseVdb::DenseVdb(const DenseLayout& l, const std::vector<DenseGrid>& grids, const std::map<std::string, std::string>& meta)
+    : m(std::make_unique<Impl>()) {
   volume::ensure_openvdb();
   auto lin = openvdb::math::Transform::createLinearTransform(l.voxel);
   lin->postTranslate(openvdb::Vec3d(l.origin.x + 0.5 * l.voxel, l.origin.y + 0.5 * l.voxel, l.origin.z + 0.5 * l.voxel));
   const auto xf = file_transform(*lin, l.up);
-  openvdb::GridPtrVec out_grids;
-  for (const DenseGrid& d : grids) {
-    openvdb::GridBase::Ptr g;
-    if (d.components == 1) {
-      g = dense_to_grid<openvdb::FloatGrid, float>(l, d, d.background, [](const float* v) { return *v; });
-    } else {
-      auto vg = dense_to_grid<openvdb::Vec3SGrid, openvdb::Vec3s>(l, d, openvdb::Vec3s(0.0f),
-                                                              [](const float* v) { return openvdb::Vec3s(v[0], v[1], v[2]); });
-      vg->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
-      g = vg;
+  // each grid by one thread, the same tree whichever
+  m->grids.resize(grids.size());
+  parallel_for(grids.size(), 1, [&](size_t g0, size_t g1) {
+    for (size_t i = g0; i < g1; ++i) {
+      const DenseGrid& d = grids[i];
+      openvdb::GridBase::Ptr g;
+      if (d.components == 1) {
+        g = dense_to_grid<openvdb::FloatGrid, float>(l, d, d.background, [](const float* v) { return *v; });
+      } else {
+        auto vg = dense_to_grid<openvdb::Vec3SGrid, openvdb::Vec3s>(l, d, openvdb::Vec3s(0.0f),
+                                                                [](const float* v) { return openvdb::Vec3s(v[0], v[1], v[2]); });
+        vg->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+        g = vg;
+      }
+      g->setName(d.name);
+      g->setTransform(xf);
+      g->setGridClass(d.fog ? openvdb::GRID_FOG_VOLUME : openvdb::GRID_UNKNOWN);
+      for (const auto& [k, v] : d.meta) g->insertMeta(k, openvdb::StringMetadata(v));
+      m->grids[i] = g;
     }
-    g->setName(d.name);
-    g->setTransform(xf);
-    g->setGridClass(d.fog ? openvdb::GRID_FOG_VOLUME : openvdb::GRID_UNKNOWN);
-    for (const auto& [k, v] : d.meta) g->insertMeta(k, openvdb::StringMetadata(v));
-    out_grids.push_back(g);
-  }
-  openvdb::MetaMap m;
-  for (const auto& [k, v] : meta) m.insertMeta(k, openvdb::StringMetadata(v));
-  m.insertMeta("worldgen:up_axis", openvdb::StringMetadata(l.up == UpAxis::Z ? "z" : "y"));
-  write_grids(path, out_grids, m, stamp_content_uuid);
+  });
+  for (const auto& [k, v] : meta) m->meta.insertMeta(k, openvdb::StringMetadata(v));
+  m->meta.insertMeta("worldgen:up_axis", openvdb::StringMetadata(l.up == UpAxis::Z ? "z" : "y"));
+}
+
+DenseVdb::~DenseVdb() = default;
+
+void DenseVdb::write(const fs::path& path) const { write_grids(path, m->grids, m->meta, stamp_content_uuid); }
+
+void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vector<DenseGrid>& grids,
+                     const std::map<std::string, std::string>& meta) {
+  DenseVdb(l, grids, meta).write(path);
 }
 
 std::string describe_vdb(const fs::path& path) {

@@ -48,9 +48,27 @@ struct DenseGrid {
   std::map<std::string, std::string> meta;  ///< string metadata on the grid
 };
 
-/// @brief Writes the grids (with the layout's world transform) and file metadata `meta`
-/// atomically. The file's UUID is derived from its contents, so that the same grids give
-/// the same bytes (OpenVDB would stamp a random one).
+/// @brief Dense grids made sparse (with the layout's world transform) and file metadata,
+/// held for writing: made grid by grid in parallel when constructed, written by write() —
+/// a call of its own, since OpenVDB writes a file on one thread and a caller may want to do
+/// other work beside it. The values are copied: the DenseGrid arrays may go once it is made.
+class DenseVdb {
+ public:
+  DenseVdb(const DenseLayout& layout, const std::vector<DenseGrid>& grids, const std::map<std::string, std::string>& meta);
+  ~DenseVdb();
+  DenseVdb(const DenseVdb&) = delete;
+  DenseVdb& operator=(const DenseVdb&) = delete;
+
+  /// @brief Writes the file atomically. Its UUID is derived from its contents, so that the
+  /// same grids give the same bytes (OpenVDB would stamp a random one).
+  void write(const std::filesystem::path& path) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m;
+};
+
+/// @brief DenseVdb(layout, grids, meta).write(path).
 void write_dense_vdb(const std::filesystem::path& path, const DenseLayout& layout, const std::vector<DenseGrid>& grids,
                      const std::map<std::string, std::string>& meta);
 

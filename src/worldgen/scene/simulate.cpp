@@ -9,12 +9,14 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include <worldgen/core/atomic_file.h>
 #include <worldgen/core/error.h>
 #include <worldgen/core/json.h>
+#include <worldgen/core/parallel.h>
 #include <worldgen/core/rng.h>
 #include <worldgen/io/heightmap_io.h>
 #include <worldgen/io/image_io.h>
@@ -241,34 +243,37 @@ std::string frame_name(int frame, std::string_view ext, std::string_view prefix 
 // σ = 1.5 LWC / (ρ_w r_e) = 0.15 /m per g/m³ of cloud water (decisions.md 48).
 constexpr double kDensityPerGramPerM3 = 3.0;
 
-void write_frame_vdb(const fs::path& path, const sim::Model& m, const std::vector<const VolumeDesc*>& masses, int frame, double time,
-                     io::UpAxis up) {
+/// The frame's grids, made (in parallel: layers of cells, then grid by grid) and held for
+/// writing.
+io::DenseVdb frame_vdb(const sim::Model& m, const std::vector<const VolumeDesc*>& masses, int frame, double time, io::UpAxis up) {
   const sim::GridShape& s = m.shape();
   const sim::BaseState& b = m.base();
   const size_t n = s.cells();
   std::vector<float> density(n), qv(n), qc(n), qr(n), temp(n), vel(3 * n);
   std::vector<std::vector<float>> tr(masses.size(), std::vector<float>(n));
-  for (int k = 0; k < s.nz; ++k)
-    for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) {
-        const size_t c = s.index(i, j, k);
-        if (m.solid().at(i, j, k)) continue;
-        const double rho = b.rho_cell[size_t(j)];
-        density[c] = float(kDensityPerGramPerM3 * 1000.0 * rho * m.moist.qc.v[c]);
-        qv[c] = float(m.moist.qv.v[c]);
-        qc[c] = float(m.moist.qc.v[c]);
-        qr[c] = float(m.moist.qr.v[c]);
-        temp[c] = float(m.moist.theta.v[c] * b.exner_cell[size_t(j)]);
-        const auto& u = m.wind;
-        // the wind in the file's frame (export.up_axis)
-        const Vec3d wind = io::to_file_frame(Vec3d(0.5 * (u.u[u.iu(i, j, k)] + u.u[u.iu(i + 1, j, k)]), 0.5 * (u.v[u.iv(i, j, k)] + u.v[u.iv(i, j + 1, k)]),
-                                                  0.5 * (u.w[u.iw(i, j, k)] + u.w[u.iw(i, j, k + 1)])),
-                                            up);
-        vel[3 * c + 0] = float(wind.x);
-        vel[3 * c + 1] = float(wind.y);
-        vel[3 * c + 2] = float(wind.z);
-        for (size_t t = 0; t < masses.size(); ++t) tr[t][c] = float(m.tracers[t].v[c]);
-      }
+  parallel_for(size_t(s.nz), 1, [&](size_t k0, size_t k1) {
+    for (int k = int(k0); k < int(k1); ++k)
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) {
+          const size_t c = s.index(i, j, k);
+          if (m.solid().at(i, j, k)) continue;
+          const double rho = b.rho_cell[size_t(j)];
+          density[c] = float(kDensityPerGramPerM3 * 1000.0 * rho * m.moist.qc.v[c]);
+          qv[c] = float(m.moist.qv.v[c]);
+          qc[c] = float(m.moist.qc.v[c]);
+          qr[c] = float(m.moist.qr.v[c]);
+          temp[c] = float(m.moist.theta.v[c] * b.exner_cell[size_t(j)]);
+          const auto& u = m.wind;
+          // the wind in the file's frame (export.up_axis)
+          const Vec3d wind = io::to_file_frame(Vec3d(0.5 * (u.u[u.iu(i, j, k)] + u.u[u.iu(i + 1, j, k)]), 0.5 * (u.v[u.iv(i, j, k)] + u.v[u.iv(i, j + 1, k)]),
+                                                    0.5 * (u.w[u.iw(i, j, k)] + u.w[u.iw(i, j, k + 1)])),
+                                              up);
+          vel[3 * c + 0] = float(wind.x);
+          vel[3 * c + 1] = float(wind.y);
+          vel[3 * c + 2] = float(wind.z);
+          for (size_t t = 0; t < masses.size(); ++t) tr[t][c] = float(m.tracers[t].v[c]);
+        }
+  });
   io::DenseLayout l{s.nx, s.ny, s.nz, s.dx, s.origin, up};
   std::vector<io::DenseGrid> g;
   g.push_back({"density", 1, density.data(), true, false, 0.0f,
@@ -281,7 +286,7 @@ void write_frame_vdb(const fs::path& path, const sim::Model& m, const std::vecto
                {{"worldgen:units", "m/s"}, {"worldgen:staggering", "cell-centred (the mean of the two face-normal velocities per axis)"}}});
   for (size_t t = 0; t < masses.size(); ++t)
     g.push_back({"tracer_" + masses[t]->name, 1, tr[t].data(), true, false, 0.0f, {{"worldgen:units", "mass fraction"}}});
-  io::write_dense_vdb(path, l, g,
+  return io::DenseVdb(l, g,
                       {{"worldgen:kind", "simulation frame"}, {"worldgen:frame", std::to_string(frame)},
                        {"worldgen:time", fmt::format("{}", time)}, {"worldgen:air_masses", mass_names(masses)},
                        {"worldgen:version", "0.1.0"}});
@@ -398,9 +403,9 @@ uint64_t run_key(const Scene& scene) {
   return h;
 }
 
-void write_state(const fs::path& path, uint64_t key, int frame, double time, const sim::Model& m) {
-  // straight to the file (tens of megabytes at 250 m cells), atomically
-  AtomicFile file(path);
+/// The state into `file`'s temporary (tens of megabytes at 250 m cells, straight to it); the
+/// caller commits it once the frame's other files are in place.
+void write_state(const AtomicFile& file, uint64_t key, int frame, double time, const sim::Model& m) {
   {
     std::ofstream out(file.temp_path(), std::ios::binary);
     const auto put = [&](const void* p, size_t n) { out.write(static_cast<const char*>(p), std::streamsize(n)); };
@@ -411,9 +416,8 @@ void write_state(const fs::path& path, uint64_t key, int frame, double time, con
     put(&time, sizeof time);
     m.save_to(out);
     out.close();
-    if (!out) throw std::runtime_error(fmt::format("cannot write {}", path.string()));
+    if (!out) throw std::runtime_error(fmt::format("cannot write {}", file.target().string()));
   }
-  file.commit();
 }
 
 struct SavedState {
@@ -582,13 +586,28 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
   log(fmt::format("weather model: {} × {} × {} cells of {} m ({} solid), {} air masses{}", rep.nx, rep.ny, rep.nz, rep.cell_size,
                   rep.solid_cells, su.masses.size(), su.masses.empty() ? "" : " (" + mass_names(su.masses) + ")"));
   rep.setup_seconds = since(t_start);
-  const auto write_outputs = [&](const FrameLog& fl, const std::vector<sim::RainDrop>& drops) {
+  const auto write_outputs = [&](FrameLog fl) {
     const auto t0 = Clock::now();
     const io::UpAxis up = io::parse_up_axis(scene.exports.up_axis);
-    write_frame_vdb(out / frame_name(fl.frame, "vdb"), model, su.masses, fl.frame, fl.time, up);
-    write_rain_ply(out / frame_name(fl.frame, "ply", "rain_"), drops, up);
-    write_precipitation(out, scene, model, su, fl.frame, fl.time);
-    write_file_atomic(out / frame_name(fl.frame, "json"), frame_json(fl, model));
+    const io::DenseVdb vdb = frame_vdb(model, su.masses, fl.frame, fl.time, up);
+    // OpenVDB writes a file on one thread: the frame's display rain, its other files and the
+    // state's temporary beside it. The state is committed last: a stop before that redoes the
+    // frame.
+    std::vector<sim::RainDrop> drops;
+    std::optional<AtomicFile> state;
+    parallel_tasks(2, size_t(thread_count()), [&](size_t task) {
+      if (task == 0) {
+        vdb.write(out / frame_name(fl.frame, "vdb"));
+        return;
+      }
+      drops = frame_drops(model, d, su, fl.frame);
+      fl.rain_drops = drops.size();
+      write_rain_ply(out / frame_name(fl.frame, "ply", "rain_"), drops, up);
+      write_precipitation(out, scene, model, su, fl.frame, fl.time);
+      write_file_atomic(out / frame_name(fl.frame, "json"), frame_json(fl, model));
+      state.emplace(state_path);
+      write_state(*state, key, fl.frame, fl.time, model);
+    });
     rep.output_seconds += since(t0);
     if (opt.render && fl.frame % std::max(1, opt.render_every) == 0) {
       const auto t1 = Clock::now();
@@ -598,7 +617,7 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
       ro.checkpoint_seconds = 0.0;
       ro.progress.cancelled = opt.progress.cancelled;
       // the render reads the frame in our frame (y up): a z-up export gets a y-up copy for it
-      fs::path frame_vdb = out / frame_name(fl.frame, "vdb");
+      fs::path render_vdb = out / frame_name(fl.frame, "vdb");
       struct Remove {
         fs::path p;
         ~Remove() {
@@ -607,21 +626,21 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
         }
       } render_copy;
       if (io::parse_up_axis(scene.exports.up_axis) != io::UpAxis::Y) {
-        render_copy.p = frame_vdb = out / (".render_" + frame_name(fl.frame, "vdb"));
-        write_frame_vdb(frame_vdb, model, su.masses, fl.frame, fl.time, io::UpAxis::Y);
+        render_copy.p = render_vdb = out / (".render_" + frame_name(fl.frame, "vdb"));
+        frame_vdb(model, su.masses, fl.frame, fl.time, io::UpAxis::Y).write(render_vdb);
       }
-      const Scene fs_scene = frame_scene(scene, frame_vdb, shown_drops(drops), rep.cell_size);
+      const Scene fs_scene = frame_scene(scene, render_vdb, shown_drops(drops), rep.cell_size);
       const RenderReport rr = render(fs_scene, ro);
       if (rr.stats.interrupted) throw Cancelled();  // no state: a rerun redoes this frame, image included
       rep.render_seconds += since(t1);
     }
     const auto t2 = Clock::now();
-    write_state(state_path, key, fl.frame, fl.time, model);  // last: a stop before it redoes the frame
+    state->commit();
     rep.output_seconds += since(t2);
   };
   if (frame == 0 && !rep.resumed) {
     FrameLog fl;
-    write_outputs(fl, frame_drops(model, d, su, 0));
+    write_outputs(fl);
   }
   rep.first_frame = frame + 1;
   rep.last_frame = frame;
@@ -676,9 +695,7 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
     fl.time = time;
     rep.simulated_seconds += d.output_interval;
     rep.water_drift = std::max(rep.water_drift, model.water_drift());
-    const auto drops = frame_drops(model, d, su, f);
-    fl.rain_drops = drops.size();
-    write_outputs(fl, drops);
+    write_outputs(fl);
     rep.last_frame = f;
     double collected = 0;
     for (double p : model.precipitation) collected += p;
