@@ -57,7 +57,7 @@ wg_library(render
   PRIVATE TBB::tbb)
 wg_library(sim
   LAYERS core noise model volume sim
-  SOURCES sim/thermo.cpp sim/projection.cpp sim/microphysics.cpp sim/dynamics.cpp sim/advect_velocity_simd.cpp sim/advect.cpp sim/model.cpp
+  SOURCES sim/thermo.cpp sim/projection.cpp sim/microphysics.cpp sim/dynamics.cpp sim/advect_velocity_simd.cpp sim/advect.cpp sim/advect_face_line.cpp sim/model.cpp
           sim/rain_particles.cpp
   PUBLIC wg_core
   PRIVATE TBB::tbb hypre::hypre hwy::hwy)
@@ -71,3 +71,5 @@ wg_library(scene
 set_source_files_properties(volume/render_volume.cpp PROPERTIES COMPILE_OPTIONS "-ffinite-math-only")
 # the wind's SIMD rows must round as the scalar path does: no fused multiply–adds
 set_source_files_properties(sim/advect_velocity_simd.cpp sim/advect.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# the transport's face loop: min and max as single instructions (advect_face_line.h: no value changes)
+set_source_files_properties(sim/advect_face_line.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-ffinite-math-only;-fno-signed-zeros")

@@ -6,6 +6,7 @@
 // cells never read or written, and the same bytes whatever the thread count. The expectations
 // come from the conservation laws and closed forms, not from the routine's own output.
 #include <worldgen/sim/advect.h>
+#include <worldgen/sim/advect_face_line.h>
 
 #include <algorithm>
 #include <cmath>
@@ -127,6 +128,53 @@ ScalarField random_field(const GridShape& s, uint64_t seed, double lo, double hi
 
 // A 24 × 16 × 20 box of 50 m cells (odd sizes, so a transposed index shows).
 const GridShape kBox = shape_of(24, 16, 20, 50.0);
+
+// The face loop's fluxes against the limiters' textbook form: the upwind cell's value plus half
+// its slope φ(r)·a, with a = q_up − q_behind, r = (q_down − q_up) / a and Koren 1993's
+// φ = max(0, min(2r, (1 + 2r)/3, 2)), the MC's max(0, min(2r, (1 + r)/2, 2)), van Leer's
+// (r + |r|)/(1 + |r|) and minmod's max(0, min(r, 1)); a missing behind cell (its bit of `ok`
+// clear) or a = 0 gives the slope 0. 101 faces (vectors of 8 and 4 and a scalar remainder, as
+// the run-time choice of loop has), both flow directions, extrema, flat sides and zeros of
+// either sign (the loop's unit is built with finite math and no signed zeros).
+TEST(Advect, FaceLoopFluxesMatchTheLimitersTextbookForm) {
+  using Fn = void (*)(size_t, const double*, const uint8_t*, const double*, const double*, const double*, const double*, double*);
+  const std::pair<Fn, double (*)(double)> limiters[] = {
+      {detail::face_line_koren, [](double r) { return std::max(0.0, std::min({2.0 * r, (1.0 + 2.0 * r) / 3.0, 2.0})); }},
+      {detail::face_line_mc, [](double r) { return std::max(0.0, std::min({2.0 * r, 0.5 * (1.0 + r), 2.0})); }},
+      {detail::face_line_van_leer, [](double r) { return (r + std::abs(r)) / (1.0 + std::abs(r)); }},
+      {detail::face_line_minmod, [](double r) { return std::max(0.0, std::min(r, 1.0)); }},
+  };
+  constexpr size_t n = 101;
+  std::vector<double> F(n), qLL(n), qL(n), qR(n), qRR(n), G(n);
+  std::vector<uint8_t> ok(n);
+  Pcg32 rng(11);
+  for (size_t t = 0; t < n; ++t) {
+    const auto draw = [&] {
+      switch (rng.next_u32() % 10) {
+        case 0: return 0.0;
+        case 1: return -0.0;
+        case 2: return 1.0;
+        default: return 2.0 * rng.next_double() - 0.5;
+      }
+    };
+    F[t] = t % 5 == 4 ? 0.0 : (t % 2 ? 1.0 : -1.0) * (0.1 + rng.next_double());
+    qLL[t] = draw(), qL[t] = draw(), qR[t] = draw(), qRR[t] = draw();
+    ok[t] = uint8_t(rng.next_u32() % 4);
+  }
+  for (const auto& [fn, phi] : limiters) {
+    fn(n, F.data(), ok.data(), qLL.data(), qL.data(), qR.data(), qRR.data(), G.data());
+    for (size_t t = 0; t < n; ++t) {
+      const bool pos = F[t] > 0.0;
+      const double up = pos ? qL[t] : qR[t], down = pos ? qR[t] : qL[t], behind = pos ? qLL[t] : qRR[t];
+      const bool there = pos ? (ok[t] & 1u) : (ok[t] & 2u);
+      const double a = there ? up - behind : 0.0;
+      const double slope = a == 0.0 ? 0.0 : phi((down - up) / a) * a;
+      const double expect = F[t] * (up + 0.5 * slope);
+      EXPECT_NEAR(G[t], expect, 1e-15 * (1.0 + std::abs(expect))) << "face " << t;
+      EXPECT_TRUE(std::isfinite(G[t])) << "face " << t;
+    }
+  }
+}
 
 TEST(Advect, CourantNumberOfUniformWinds) {
   const GridShape s = shape_of(8, 6, 5, 10.0);
