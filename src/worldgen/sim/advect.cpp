@@ -26,6 +26,38 @@ inline void face_line(size_t n, const double* F, const uint8_t* ok, const double
   else face_line_minmod(n, F, ok, qLL, qL, qR, qRR, G);
 }
 
+/// One row of a stage's update (stage, below): out = qs + net · inv_m (keep = 0), or
+/// keep · q0 + rest · (qs + net · inv_m), net the row's cells' sums of the fluxes in less
+/// those out; a solid cell (its word of `fluid` 0; null: none) keeps its value. Branch-free
+/// over the row, compiled for each vector width (WG_SIMD_CLONES): the same values in each.
+WG_SIMD_CLONES void update_row(size_t n, const double* gx, const double* gyb, const double* gyt, const double* gzb, const double* gzt,
+                               const double* qs, const double* q0, const uint64_t* fluid, double inv_m, double keep, double rest,
+                               double* o) {
+  if (keep != 0.0) {
+    if (fluid) {
+      for (size_t i = 0; i < n; ++i) {
+        const double net = (gx[i] - gx[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
+        o[i] = pick(fluid[i], keep * q0[i] + rest * (qs[i] + net * inv_m), o[i]);
+      }
+    } else {
+      for (size_t i = 0; i < n; ++i) {
+        const double net = (gx[i] - gx[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
+        o[i] = keep * q0[i] + rest * (qs[i] + net * inv_m);
+      }
+    }
+  } else if (fluid) {
+    for (size_t i = 0; i < n; ++i) {
+      const double net = (gx[i] - gx[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
+      o[i] = pick(fluid[i], qs[i] + net * inv_m, o[i]);
+    }
+  } else {
+    for (size_t i = 0; i < n; ++i) {
+      const double net = (gx[i] - gx[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
+      o[i] = qs[i] + net * inv_m;
+    }
+  }
+}
+
 // ---- the setting shared by all fields and stages of one call ---------------------------------
 
 /// Where cell c of an axis of n cells lies: wrapped where periodic, −1 where it is missing.
@@ -328,21 +360,7 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
           for (int i = 0; i < nx; ++i) fluid_mask[size_t(i)] = uint64_t(0) - uint64_t(solid_row[i] == 0);
           keep_row = fluid_mask.data();
         }
-        const double *gxr = gx.data(), *gyb = gy_bottom.data(), *gyt = gy_top.data(), *qsr = qs + row;
-        double* o = out + row;
-        const auto put = [&](int i, double value) { o[i] = keep_row ? pick(keep_row[i], value, o[i]) : value; };
-        if (keep != 0.0) {
-          const double* q0r = q0 + row;
-          for (int i = 0; i < nx; ++i) {
-            const double net = (gxr[i] - gxr[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
-            put(i, keep * q0r[i] + rest * (qsr[i] + net * inv_m));
-          }
-        } else {
-          for (int i = 0; i < nx; ++i) {
-            const double net = (gxr[i] - gxr[i + 1]) + (gyb[i] - gyt[i]) + (gzb[i] - gzt[i]);
-            put(i, qsr[i] + net * inv_m);
-          }
-        }
+        update_row(n, gx.data(), gy_bottom.data(), gy_top.data(), gzb, gzt, qs + row, q0 + row, keep_row, inv_m, keep, rest, out + row);
         gy_bottom.swap(gy_top);
       }
       if (!st.pz && k == 0) std::copy(gz_bottom.begin(), gz_bottom.end(), sides.z0.begin());

@@ -69,23 +69,13 @@ template <Limiter L>
 
 }  // namespace
 
-// The transport's inner loop, most of its time, compiled three times where the compiler can
-// pick at run time (GCC's function multi-versioning): for AVX-512 (x86-64-v4, 8 doubles a
-// vector), for AVX2 (4) and for the baseline x86-64 the rest is built for (2). This file is
-// compiled without contraction (-ffp-contract=off), so no version fuses a multiply–add and
-// all round alike, and with finite math and no signed zeros (the header says why that changes
-// no value); the AVX-512 one saves a fifth to a third of AVX2's time. Not
-// under the sanitizers: the ifunc resolver runs while the program is relocated, before their
-// runtimes are up (ThreadSanitizer's build crashed there).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__) && !defined(__SANITIZE_ADDRESS__)
-#define WG_FACE_LINE_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-#else
-#define WG_FACE_LINE_CLONES
-#endif
-
+// The transport's inner loop, most of its time, compiled three times (WG_SIMD_CLONES): this
+// file is compiled without contraction (-ffp-contract=off), so no version fuses a
+// multiply–add and all round alike, and with finite math and no signed zeros (the header
+// says why that changes no value); the AVX-512 one saves a fifth to a third of AVX2's time.
 #define WG_FACE_LINE(NAME, LIMITER)                                                                                      \
-  WG_FACE_LINE_CLONES void NAME(size_t n, const double* F, const uint8_t* ok, const double* qLL, const double* qL,      \
-                                const double* qR, const double* qRR, double* G) {                                       \
+  WG_SIMD_CLONES void NAME(size_t n, const double* F, const uint8_t* ok, const double* qLL, const double* qL,           \
+                           const double* qR, const double* qRR, double* G) {                                            \
     face_line_body<LIMITER>(n, F, ok, qLL, qL, qR, qRR, G);                                                             \
   }
 WG_FACE_LINE(face_line_koren, Limiter::Koren)

@@ -10,6 +10,17 @@
 #include <cstddef>
 #include <cstdint>
 
+// The transport's loops compiled three times where the compiler can pick at run time (GCC's
+// function multi-versioning): for AVX-512 (x86-64-v4, 8 doubles a vector), for AVX2 (4) and
+// for the baseline x86-64 the rest is built for (2); their units are built without
+// contraction, so that all round alike. Not under the sanitizers: the ifunc resolver runs while
+// the program is relocated, before their runtimes are up (ThreadSanitizer's build crashed there).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__) && !defined(__SANITIZE_ADDRESS__)
+#define WG_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#else
+#define WG_SIMD_CLONES
+#endif
+
 namespace wg::sim::detail {
 
 /// a where `mask` is all ones, b where it is zero: a select the loops vectorise (a ternary
