@@ -412,9 +412,18 @@ double step(const Setup& st, ScalarField& field, const InflowValue& inflow, int 
   double* q = field.v.data();
   const double* src = q;
   if (st.solid) {  // whatever the caller keeps in solid cells never enters a sum
-    const size_t layer = size_t(st.s.nx) * size_t(st.s.ny);
+    // rows without solids as they are; a byte's test beside doubles would make the whole loop's
+    // vectors 64 cells wide (decision 73), so only the rows with solids take it
+    const size_t nx = size_t(st.s.nx), ny = size_t(st.s.ny);
     parallel_for(size_t(st.s.nz), 1, [&](size_t k0, size_t k1) {
-      for (size_t c = k0 * layer; c < k1 * layer; ++c) w.clean[c] = st.solid[c] ? 0.0 : q[c];
+      for (size_t r = k0 * ny; r < k1 * ny; ++r) {
+        const size_t c0 = r * nx;
+        if (!st.solid_rows[r]) {
+          std::copy_n(q + c0, nx, w.clean.data() + c0);
+          continue;
+        }
+        for (size_t c = c0; c < c0 + nx; ++c) w.clean[c] = st.solid[c] ? 0.0 : q[c];
+      }
     });
     src = w.clean.data();
   }
