@@ -204,11 +204,6 @@ DenseVdb::~DenseVdb() = default;
 
 void DenseVdb::write(const fs::path& path) const { write_grids(path, m->grids, m->meta, stamp_content_uuid); }
 
-void write_dense_vdb(const fs::path& path, const DenseLayout& l, const std::vector<DenseGrid>& grids,
-                     const std::map<std::string, std::string>& meta) {
-  DenseVdb(l, grids, meta).write(path);
-}
-
 std::string describe_vdb(const fs::path& path) {
   // a file to describe is anyone's: read in a child process, 4 GiB at most in memory
   const volume::UntrustedVdb file = volume::read_untrusted_vdb(path, nullptr, uint64_t(4) << 30);

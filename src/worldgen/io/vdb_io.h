@@ -68,10 +68,6 @@ class DenseVdb {
   std::unique_ptr<Impl> m;
 };
 
-/// @brief DenseVdb(layout, grids, meta).write(path).
-void write_dense_vdb(const std::filesystem::path& path, const DenseLayout& layout, const std::vector<DenseGrid>& grids,
-                     const std::map<std::string, std::string>& meta);
-
 /// @brief Human-readable summary of any .vdb file (grids, types, voxel counts, transforms,
 /// metadata) for `worldgen info`. Throws InputError if it cannot be read.
 std::string describe_vdb(const std::filesystem::path& path);
