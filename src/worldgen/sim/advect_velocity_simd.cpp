@@ -59,9 +59,11 @@ HWY_INLINE V lookup2(D d, V a0, V a1, hn::Vec<DI> idx) {
 
 // Lattice::trilinear: the eight corners in the order c = 0 … 7, each ((w_x · w_y) · w_z) · value.
 // Where the lanes share their rows along y and z (the usual case: a back-trace moves less
-// than a cell, and neighbouring faces the same way) and their x corners lie within 2N points,
-// the corners come from two loads of each of the four rows and a permute, not from gathers
-// (slow on every x86 core); the same values, so the same bytes.
+// than a cell, and neighbouring faces the same way), the corners come from loads: plain ones
+// where the lanes' x corners are consecutive (a smooth wind), else two loads of each of the
+// four rows and a permute where they lie within 2N points; gathers only otherwise (slow on
+// every x86 core, and AVX2's permutes of doubles take index arithmetic). The same values, so
+// the same bytes.
 HWY_INLINE V trilinear(D d, const SlLattice& L, const AxisV& ax, const AxisV& ay, const AxisV& az) {
   const V x0 = hn::Sub(hn::Set(d, 1.0), ax.f), x1 = ax.f, y0 = hn::Sub(hn::Set(d, 1.0), ay.f), y1 = ay.f;
   const V z0 = hn::Sub(hn::Set(d, 1.0), az.f), z1 = az.f;
@@ -71,15 +73,26 @@ HWY_INLINE V trilinear(D d, const SlLattice& L, const AxisV& ax, const AxisV& ay
   V c[8];
   const size_t N = hn::Lanes(d);
   const double ylo = hn::GetLane(ay.lo), zlo = hn::GetLane(az.lo);
-  const double xfirst = hn::GetLane(hn::MinOfLanes(d, ax.lo)), xlast = hn::GetLane(hn::MaxOfLanes(d, ax.hi));
-  const double base = std::min(xfirst, double(L.n[0]) - double(2 * N));
-  if (base >= 0.0 && xlast - base < double(2 * N) && hn::AllTrue(d, hn::Eq(ay.lo, hn::Set(d, ylo))) &&
-      hn::AllTrue(d, hn::Eq(az.lo, hn::Set(d, zlo)))) {
-    const double yhi = hn::GetLane(ay.hi), zhi = hn::GetLane(az.hi);  // min(lo + 1, n − 1): shared with lo
+  const bool shared = hn::AllTrue(d, hn::Eq(ay.lo, hn::Set(d, ylo))) && hn::AllTrue(d, hn::Eq(az.lo, hn::Set(d, zlo)));
+  const double n0d = double(L.n[0]), xl = hn::GetLane(ax.lo);
+  // the lanes' rows along y and z: min(lo + 1, n − 1), shared with lo
+  const auto row_ptrs = [&](const double* (&rows)[4], size_t b) {
+    const double yhi = hn::GetLane(ay.hi), zhi = hn::GetLane(az.hi);
+    const size_t n0 = size_t(L.n[0]), n1 = size_t(L.n[1]);
+    rows[0] = L.v + (size_t(zlo) * n1 + size_t(ylo)) * n0 + b, rows[1] = L.v + (size_t(zlo) * n1 + size_t(yhi)) * n0 + b;
+    rows[2] = L.v + (size_t(zhi) * n1 + size_t(ylo)) * n0 + b, rows[3] = L.v + (size_t(zhi) * n1 + size_t(yhi)) * n0 + b;
+  };
+  if (shared && xl + double(N) <= n0d - 1.0 && hn::AllTrue(d, hn::Eq(ax.lo, hn::Add(hn::Iota(d, 0.0), hn::Set(d, xl))))) {
+    // the lanes' x corners consecutive (a smooth wind: the usual vector): lo = xl + lane and,
+    // below the lattice's last point, hi = lo + 1; plain loads
+    const double* rows[4];
+    row_ptrs(rows, size_t(xl));
+    for (int r = 0; r < 4; ++r) c[2 * r] = hn::LoadU(d, rows[r]), c[2 * r + 1] = hn::LoadU(d, rows[r] + 1);
+  } else if (const double base = std::min(hn::GetLane(hn::MinOfLanes(d, ax.lo)), n0d - double(2 * N));
+             shared && base >= 0.0 && hn::GetLane(hn::MaxOfLanes(d, ax.hi)) - base < double(2 * N)) {
     const auto il = hn::ConvertTo(DI(), hn::Sub(ax.lo, hn::Set(d, base))), ih = hn::ConvertTo(DI(), hn::Sub(ax.hi, hn::Set(d, base)));
-    const size_t n0 = size_t(L.n[0]), n1 = size_t(L.n[1]), b = size_t(base);
-    const double* rows[4] = {L.v + (size_t(zlo) * n1 + size_t(ylo)) * n0 + b, L.v + (size_t(zlo) * n1 + size_t(yhi)) * n0 + b,
-                             L.v + (size_t(zhi) * n1 + size_t(ylo)) * n0 + b, L.v + (size_t(zhi) * n1 + size_t(yhi)) * n0 + b};
+    const double* rows[4];
+    row_ptrs(rows, size_t(base));
     for (int r = 0; r < 4; ++r) {
       const V a0 = hn::LoadU(d, rows[r]), a1 = hn::LoadU(d, rows[r] + N);
       c[2 * r] = lookup2(d, a0, a1, il);
