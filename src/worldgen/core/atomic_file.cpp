@@ -2,6 +2,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <stdio.h>  // renameat2
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -179,6 +180,37 @@ void AtomicFile::commit() {
   fs::rename(m_temp, m_target, ec);
   if (ec) throw std::runtime_error(fmt::format("cannot move {} onto {}: {}", m_temp.string(), m_target.string(), ec.message()));
   m_committed = true;
+}
+
+RecycledFile::RecycledFile(fs::path target) : m_target(std::move(target)) {
+  static std::atomic<unsigned> counter{0};
+  m_spare = m_target.parent_path() /
+            fmt::format(".{}.spare{}-{}{}", m_target.stem().string(), ::getpid(), counter++, m_target.extension().string());
+  janitor().tell('f', m_spare);  // before anything is written to it
+}
+
+RecycledFile::~RecycledFile() {
+  std::error_code ec;
+  fs::remove(m_spare, ec);
+  janitor().tell('F', m_spare);
+}
+
+std::fstream RecycledFile::open_spare() const {
+  std::fstream out(m_spare, std::ios::binary | std::ios::in | std::ios::out);  // no truncation
+  if (!out.is_open()) out.open(m_spare, std::ios::binary | std::ios::out);     // missing: created
+  if (!out.is_open()) throw std::runtime_error(fmt::format("cannot write {}", m_target.string()));
+  return out;
+}
+
+void RecycledFile::commit(uint64_t size) {
+  std::error_code ec;
+  if (fs::file_size(m_spare, ec) != size || ec) fs::resize_file(m_spare, size, ec);
+  if (ec) throw std::runtime_error(fmt::format("cannot write {}: {}", m_target.string(), ec.message()));
+  if (::renameat2(AT_FDCWD, m_spare.c_str(), AT_FDCWD, m_target.c_str(), RENAME_EXCHANGE) == 0) return;
+  // no target yet (the first version), or a file system without exchange: a rename, after
+  // which the next version starts a new spare
+  fs::rename(m_spare, m_target, ec);
+  if (ec) throw std::runtime_error(fmt::format("cannot move {} onto {}: {}", m_spare.string(), m_target.string(), ec.message()));
 }
 
 void adopt_temporary_folder(const fs::path& folder) { janitor().tell('d', folder); }

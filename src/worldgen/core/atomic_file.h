@@ -3,7 +3,9 @@
 // process included (docs/decisions.md 57).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace wg {
@@ -27,6 +29,36 @@ class AtomicFile {
  private:
   std::filesystem::path m_target, m_temp;
   bool m_committed = false;
+};
+
+/// @brief A file replaced again and again by a whole new version (a simulation's state after
+/// each frame, tens of megabytes), atomically as AtomicFile does it, without a new file's
+/// pages allocated and the old file's released each time (docs/decisions.md 81): each version
+/// is written in place over a spare file beside the target (a temporary that the janitor
+/// removes should the process end), which `commit` then exchanges with the target in one
+/// atomic step (renameat2's RENAME_EXCHANGE), so that the spare holds the version before,
+/// whose pages the next write reuses. Where the file system cannot exchange, `commit` renames
+/// as AtomicFile does. The destructor removes the spare.
+class RecycledFile {
+ public:
+  explicit RecycledFile(std::filesystem::path target);
+  ~RecycledFile();
+  RecycledFile(const RecycledFile&) = delete;
+  RecycledFile& operator=(const RecycledFile&) = delete;
+
+  /// @brief Where to write the next version: open it without truncating (`open_spare`),
+  /// write from its start, then `commit(bytes written)`.
+  const std::filesystem::path& spare_path() const { return m_spare; }
+  const std::filesystem::path& target() const { return m_target; }
+  /// @brief The spare opened for writing from its start, its old bytes kept until overwritten
+  /// (created where missing). Throws std::runtime_error where it cannot be opened.
+  std::fstream open_spare() const;
+  /// @brief The spare cut to `size` bytes (a longer old version's tail), then made the target.
+  /// Throws std::runtime_error on failure (the target then keeps its last version).
+  void commit(uint64_t size);
+
+ private:
+  std::filesystem::path m_target, m_spare;
 };
 
 /// @brief A staging folder of files this process is writing: should the process end before

@@ -1,13 +1,17 @@
 // Atomic output survives the writer's death: a process killed (SIGKILL: no destructor, no
-// atexit) while its temporary file and staging folder exist leaves neither behind.
+// atexit) while its temporary file, staging folder and a recycled file's spare exist leaves
+// none of them behind; a recycled file's commits exchange whole versions.
 #include <worldgen/core/atomic_file.h>
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <fstream>
+#include <iterator>
+#include <string>
 #include <thread>
 
 #include <fmt/format.h>
@@ -53,6 +57,49 @@ TEST(AtomicFile, CommitRenamesAndAnErrorRemoves) {
   fs::remove_all(dir);
 }
 
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+ino_t inode(const fs::path& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0 ? st.st_ino : 0;
+}
+
+// Each commit makes the whole new version the target at once; the spare then holds the
+// version before (the same inode, so the next write reuses its pages), cut to each new size.
+TEST(RecycledFile, CommitsExchangeTheSpareWithTheTarget) {
+  const fs::path dir = fs::temp_directory_path() / fmt::format("wg_recycled_{}", ::getpid());
+  fs::create_directories(dir);
+  const fs::path target = dir / "run.state";
+  fs::path spare;
+  {
+    RecycledFile f(target);
+    spare = f.spare_path();
+    EXPECT_EQ(spare.parent_path(), dir);
+    const auto version = [&](const std::string& text) {
+      std::fstream out = f.open_spare();
+      out << text;
+      out.close();
+      EXPECT_FALSE(fs::exists(target) && read_all(target) == text);  // not before the commit
+      f.commit(text.size());
+      EXPECT_EQ(read_all(target), text);
+    };
+    version("the first version, the longest of the three");
+    EXPECT_FALSE(fs::exists(spare));  // no target to exchange with: renamed
+    version("the second version");
+    EXPECT_EQ(read_all(spare), "the first version, the longest of the three");
+    const ino_t first = inode(spare);
+    version("a third");  // over the first's file, its tail cut
+    EXPECT_EQ(inode(target), first);
+    EXPECT_EQ(read_all(spare), "the second version");
+  }
+  EXPECT_FALSE(fs::exists(spare));  // the destructor removes the spare
+  EXPECT_EQ(read_all(target), "a third");
+  fs::remove_all(dir);
+}
+
 TEST(AtomicFile, AKilledWriterLeavesNothingBehind) {
   const fs::path dir = fs::temp_directory_path() / fmt::format("wg_atomic_kill_{}", ::getpid());
   fs::create_directories(dir);
@@ -67,6 +114,12 @@ TEST(AtomicFile, AKilledWriterLeavesNothingBehind) {
     adopt_temporary_folder(staging);
     fs::create_directories(staging);
     write_file_atomic(staging / "done.vdb", "a whole staged file");
+    // and a recycled file's spare, half written over the version before
+    RecycledFile r(dir / "run.state");
+    std::fstream(r.open_spare()) << "a whole state";
+    r.commit(13);
+    std::fstream(r.open_spare()) << "half";
+    std::ofstream(dir / "spare") << r.spare_path().string();
     std::ofstream(ready) << f.temp_path().string();
     for (;;) ::pause();
   }
@@ -81,6 +134,10 @@ TEST(AtomicFile, AKilledWriterLeavesNothingBehind) {
   ASSERT_TRUE(WIFSIGNALED(status));
   EXPECT_TRUE(gone_within(temp, std::chrono::seconds(5))) << temp;
   EXPECT_TRUE(gone_within(staging, std::chrono::seconds(5))) << staging;
+  std::string spare;
+  std::getline(std::ifstream(dir / "spare"), spare);
+  EXPECT_TRUE(gone_within(spare, std::chrono::seconds(5))) << spare;
+  EXPECT_EQ(read_all(dir / "run.state"), "a whole state");  // the last committed version stays
   EXPECT_FALSE(fs::exists(dir / "image.exr"));
   fs::remove_all(dir);
 }

@@ -403,21 +403,22 @@ uint64_t run_key(const Scene& scene) {
   return h;
 }
 
-/// The state into `file`'s temporary (tens of megabytes at 250 m cells, straight to it); the
-/// caller commits it once the frame's other files are in place.
-void write_state(const AtomicFile& file, uint64_t key, int frame, double time, const sim::Model& m) {
-  {
-    std::ofstream out(file.temp_path(), std::ios::binary);
-    const auto put = [&](const void* p, size_t n) { out.write(static_cast<const char*>(p), std::streamsize(n)); };
-    put(&kStateMagic, sizeof kStateMagic);
-    put(&key, sizeof key);
-    const int64_t f = frame;
-    put(&f, sizeof f);
-    put(&time, sizeof time);
-    m.save_to(out);
-    out.close();
-    if (!out) throw std::runtime_error(fmt::format("cannot write {}", file.target().string()));
-  }
+/// The state over `file`'s spare (tens of megabytes at 250 m cells, straight to it, in place:
+/// decision 81); the caller commits it, with the size returned, once the frame's other files
+/// are in place.
+uint64_t write_state(const RecycledFile& file, uint64_t key, int frame, double time, const sim::Model& m) {
+  std::fstream out = file.open_spare();
+  const auto put = [&](const void* p, size_t n) { out.write(static_cast<const char*>(p), std::streamsize(n)); };
+  put(&kStateMagic, sizeof kStateMagic);
+  put(&key, sizeof key);
+  const int64_t f = frame;
+  put(&f, sizeof f);
+  put(&time, sizeof time);
+  m.save_to(out);
+  const std::streamoff size = out.tellp();
+  out.close();
+  if (!out || size < 0) throw std::runtime_error(fmt::format("cannot write {}", file.target().string()));
+  return uint64_t(size);
 }
 
 struct SavedState {
@@ -586,15 +587,16 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
   log(fmt::format("weather model: {} × {} × {} cells of {} m ({} solid), {} air masses{}", rep.nx, rep.ny, rep.nz, rep.cell_size,
                   rep.solid_cells, su.masses.size(), su.masses.empty() ? "" : " (" + mass_names(su.masses) + ")"));
   rep.setup_seconds = since(t_start);
+  RecycledFile state(state_path);
   const auto write_outputs = [&](FrameLog fl) {
     const auto t0 = Clock::now();
     const io::UpAxis up = io::parse_up_axis(scene.exports.up_axis);
     const io::DenseVdb vdb = frame_vdb(model, su.masses, fl.frame, fl.time, up);
     // OpenVDB writes a file on one thread: the frame's display rain, its other files and the
-    // state's temporary beside it. The state is committed last: a stop before that redoes the
-    // frame.
+    // state (over the spare file) beside it. The state is committed last: a stop before that
+    // redoes the frame.
     std::vector<sim::RainDrop> drops;
-    std::optional<AtomicFile> state;
+    uint64_t state_size = 0;
     parallel_tasks(2, size_t(thread_count()), [&](size_t task) {
       if (task == 0) {
         vdb.write(out / frame_name(fl.frame, "vdb"));
@@ -605,8 +607,7 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
       write_rain_ply(out / frame_name(fl.frame, "ply", "rain_"), drops, up);
       write_precipitation(out, scene, model, su, fl.frame, fl.time);
       write_file_atomic(out / frame_name(fl.frame, "json"), frame_json(fl, model));
-      state.emplace(state_path);
-      write_state(*state, key, fl.frame, fl.time, model);
+      state_size = write_state(state, key, fl.frame, fl.time, model);
     });
     rep.output_seconds += since(t0);
     if (opt.render && fl.frame % std::max(1, opt.render_every) == 0) {
@@ -635,7 +636,7 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
       rep.render_seconds += since(t1);
     }
     const auto t2 = Clock::now();
-    state->commit();
+    state.commit(state_size);
     rep.output_seconds += since(t2);
   };
   if (frame == 0 && !rep.resumed) {
