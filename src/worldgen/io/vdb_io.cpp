@@ -1,5 +1,7 @@
 #include <worldgen/io/vdb_io.h>
 
+#include <bit>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -115,28 +117,35 @@ namespace {
 constexpr size_t kUuidOffset = 21, kUuidLength = 36;
 
 void stamp_content_uuid(const fs::path& file) {
-  // FNV-1a over everything but the UUID, twice with different bases: 128 bits; the file is
-  // read in pieces (a volume's file can be larger than what its grids took in memory)
+  // 128 bits from two lanes of different bases over everything but the UUID: the header's 21
+  // bytes by FNV-1a, then the rest as little-endian 64-bit words, each x = rotl((x ^ w) · p,
+  // 27) with FNV's prime p (the rotation brings a word's high bits down, where the next
+  // products spread them over the whole lane), a last partial word's bytes by FNV-1a. Eight
+  // bytes a step rather than one: about 1.5 against 13 ms for a 250 m frame's 9 MB. The file
+  // is read in pieces (a volume's file can be larger than what its grids took in memory).
   std::ifstream in(file, std::ios::binary);
   std::string head(kUuidOffset + kUuidLength, '\0');
   if (!in.read(head.data(), std::streamsize(head.size())) || head[kUuidOffset + 8] != '-')
     throw std::runtime_error(fmt::format("{}: unexpected OpenVDB header", file.string()));
-  uint64_t h[2];
-  for (int lane = 0; lane < 2; ++lane) h[lane] = hash_tag(std::string_view(head).substr(0, kUuidOffset), lane ? 0x84222325cbf29ce4ull : 0xcbf29ce484222325ull);
-  std::string chunk(size_t(1) << 20, '\0');
+  constexpr uint64_t kPrime = 0x100000001b3ull;
+  uint64_t a = hash_tag(std::string_view(head).substr(0, kUuidOffset), 0xcbf29ce484222325ull);
+  uint64_t b = hash_tag(std::string_view(head).substr(0, kUuidOffset), 0x84222325cbf29ce4ull);
+  std::string chunk(size_t(1) << 20, '\0');  // a whole number of words: only the last piece has a tail
   while (in) {
     in.read(chunk.data(), std::streamsize(chunk.size()));
-    // hash_tag of each lane, the two lanes in one pass: their multiplications overlap (the
-    // same two numbers in half the time)
-    const size_t n = size_t(in.gcount());
-    uint64_t a = h[0], b = h[1];
-    for (size_t i = 0; i < n; ++i) {
-      const uint8_t c = uint8_t(chunk[i]);
-      a = (a ^ c) * 0x100000001b3ull;
-      b = (b ^ c) * 0x100000001b3ull;
+    const size_t n = size_t(in.gcount()), words = n / 8;
+    for (size_t i = 0; i < words; ++i) {
+      uint64_t w;
+      std::memcpy(&w, chunk.data() + 8 * i, 8);  // little-endian (x86-64, AArch64)
+      a = std::rotl((a ^ w) * kPrime, 27);
+      b = std::rotl((b ^ w) * kPrime, 27);
     }
-    h[0] = a, h[1] = b;
+    for (size_t i = 8 * words; i < n; ++i) {
+      a = (a ^ uint8_t(chunk[i])) * kPrime;
+      b = (b ^ uint8_t(chunk[i])) * kPrime;
+    }
   }
+  const uint64_t h[2] = {a, b};
   in.close();
   const std::string hex = fmt::format("{:016x}{:016x}", h[0], h[1]);
   const std::string uuid = hex.substr(0, 8) + "-" + hex.substr(8, 4) + "-" + hex.substr(12, 4) + "-" + hex.substr(16, 4) + "-" + hex.substr(20, 12);

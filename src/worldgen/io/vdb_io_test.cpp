@@ -36,15 +36,25 @@ TEST(VdbIo, WrittenGridsTransformsAndMetadataReadBack) {
   write_vdb(file, *v, {{"air_glow", "cloud"}, {{"kind", "cumulus"}}});
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}), 1) << "no temporary left behind";
   {
-    // the header's UUID is the content's: FNV-1a (64-bit, prime 0x100000001b3) of every byte
-    // but the UUID's 36, from two offset bases, as 32 hex digits in 8-4-4-4-12 groups
+    // the header's UUID is the content's, from two offset bases, as 32 hex digits in
+    // 8-4-4-4-12 groups: the 21 bytes before it by FNV-1a (64-bit, prime 0x100000001b3), the
+    // bytes after it as little-endian 64-bit words, x = rotl((x ^ w) · prime, 27), the bytes
+    // of a last partial word by FNV-1a
     std::ifstream f(file, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(f)), {});
     ASSERT_GT(bytes.size(), 57u);
+    ASSERT_NE((bytes.size() - 57) % 8, 0u) << "a file that ends in a partial word tests the tail too";
     uint64_t h[2] = {0xcbf29ce484222325ull, 0x84222325cbf29ce4ull};
-    for (size_t i = 0; i < bytes.size(); ++i)
-      if (i < 21 || i >= 57)
-        for (auto& x : h) x = (x ^ uint8_t(bytes[i])) * 0x100000001b3ull;
+    for (size_t i = 0; i < 21; ++i)
+      for (auto& x : h) x = (x ^ uint8_t(bytes[i])) * 0x100000001b3ull;
+    size_t i = 57;
+    for (; i + 8 <= bytes.size(); i += 8) {
+      uint64_t w = 0;
+      for (int b = 7; b >= 0; --b) w = (w << 8) | uint8_t(bytes[i + size_t(b)]);
+      for (auto& x : h) x = (x ^ w) * 0x100000001b3ull, x = (x << 27) | (x >> 37);
+    }
+    for (; i < bytes.size(); ++i)
+      for (auto& x : h) x = (x ^ uint8_t(bytes[i])) * 0x100000001b3ull;
     const std::string hex = fmt::format("{:016x}{:016x}", h[0], h[1]);
     EXPECT_EQ(bytes.substr(21, 36),
               hex.substr(0, 8) + "-" + hex.substr(8, 4) + "-" + hex.substr(12, 4) + "-" + hex.substr(16, 4) + "-" + hex.substr(20, 12));
