@@ -74,6 +74,43 @@ void BM_AdvectOneField(benchmark::State& state) {
 }
 BENCHMARK(BM_AdvectOneField)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// a step's transport set-up on the front's 250 m grid (120 × 36 × 128 cells, open sides,
+// terrain in the lowest rows): the Courant number, then the mass fluxes of the step — from the
+// domain each time (range 0 = 0), or over a geometry made once into a step kept between
+// calls, as the model does (1)
+void BM_AdvectPrepare(benchmark::State& state) {
+  const GridShape s{120, 36, 128, 250.0, wg::Vec3d(0.0)};
+  BaseState b;
+  for (int j = 0; j < s.ny; ++j) b.rho_cell.push_back(1.2 * std::exp(-(j + 0.5) * 250.0 / 8000.0));
+  for (int j = 0; j <= s.ny; ++j) b.rho_face.push_back(1.2 * std::exp(-j * 250.0 / 8000.0));
+  SolidMask solid(s);
+  for (int k = 0; k < s.nz; ++k)
+    for (int i = 0; i < s.nx; ++i)
+      for (int j = 0; j < 2 + int(4.0 * (1.0 + std::sin(0.05 * i) * std::cos(0.07 * k))); ++j) solid.solid[s.index(i, j, k)] = 1;
+  FaceVelocity v(s);
+  for (size_t c = 0; c < v.u.size(); ++c) v.u[c] = 8.0 + 8.0 * std::sin(0.001 * double(c));
+  for (size_t c = 0; c < v.v.size(); ++c) v.v[c] = 1.5 * std::sin(0.0007 * double(c));
+  for (size_t c = 0; c < v.w.size(); ++c) v.w[c] = 3.0 * std::cos(0.0013 * double(c));
+  const AdvectDomain d{&b, &solid, Lateral::Open, Lateral::Open};
+  const double dt = 10.0;
+  if (state.range(0) == 0) {
+    for (auto _ : state) {
+      const int stages = ssp_stages(max_courant(v, d, dt));
+      const AdvectStep step(v, d, dt, stages, 2);
+      benchmark::DoNotOptimize(&step);
+    }
+  } else {
+    const AdvectGeometry geometry(s, d);
+    AdvectStep step(geometry, 2);
+    for (auto _ : state) {
+      step.set(v, dt, ssp_stages(max_courant(v, geometry, dt)));
+      benchmark::DoNotOptimize(&step);
+    }
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(s.cells()));
+}
+BENCHMARK(BM_AdvectPrepare)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // the wind's semi-Lagrangian step alone on the front's 250 m grid (120 × 36 × 128 cells, open
 // sides) in a sheared, turning wind of up to 16 m/s at a 10 s step (Courant about 0.6)
 void BM_AdvectVelocity(benchmark::State& state) {

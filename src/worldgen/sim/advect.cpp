@@ -75,13 +75,18 @@ inline Stencil stencil(int f, int n, bool periodic) {
   return {along(f - 2, n, periodic), along(f - 1, n, periodic), along(f, n, periodic), along(f + 1, n, periodic)};
 }
 
-struct Setup {
+}  // namespace
+
+/// What the fluxes need of the grid besides the velocity, made once per domain: which faces
+/// are open to flux and which of each face's outer neighbours are there.
+struct AdvectGeometry::Impl {
   GridShape s;
   const uint8_t* solid = nullptr;  // null: no solid cells
   bool px = true, pz = true;       // periodic x, z
   Limiter limiter = Limiter::Koren;
   bool skip_zero_rows = true;
-  std::vector<double> fx, fy, fz;   // mass flux over dt per face, kg, FaceVelocity layout; 0 where closed
+  std::vector<double> rho_cell, rho_face;  // ρ₀ per cell row, per face row
+  std::vector<uint8_t> cx, cy, cz;  // per face (FaceVelocity layout): 1 where open to flux
   std::vector<uint8_t> ox, oy, oz;  // per face: bit 0 the cell behind L is there, bit 1 the one beyond R
   std::vector<double> inv_mass;     // 1 / (ρ₀_cell dx³) per row
   std::vector<uint8_t> solid_rows;  // per row (k·ny + j): any solid cell in it (only with solids)
@@ -90,30 +95,77 @@ struct Setup {
   size_t ux(int i, int j, int k) const { return (size_t(k) * size_t(s.ny) + size_t(j)) * size_t(s.nx + 1) + size_t(i); }
   size_t vy(int i, int j, int k) const { return (size_t(k) * size_t(s.ny + 1) + size_t(j)) * size_t(s.nx) + size_t(i); }
   size_t wz(int i, int j, int k) const { return (size_t(k) * size_t(s.ny) + size_t(j)) * size_t(s.nx) + size_t(i); }
+
+  /// The mass fluxes F = ρ₀_face u dx² dt of a row of faces, 0 where closed: the x faces
+  /// 0 … nx of row (j, k) (Periodic: face nx is face 0), the y faces of face row jf in layer
+  /// k (the walls jf = 0 and jf = ny: 0), the z faces of face layer kk in row j (Periodic:
+  /// layer nz is layer 0).
+  void x_fluxes(const FaceVelocity& vel, double area_dt, int j, int k, double* F) const {
+    const double m = rho_cell[size_t(j)] * area_dt;
+    const double* u = &vel.u[vel.iu(0, j, k)];
+    const uint8_t* c = &cx[ux(0, j, k)];
+    for (int i = 0; i <= s.nx; ++i) F[i] = c[i] ? m * u[i] : 0.0;
+    if (px) F[s.nx] = F[0];
+  }
+  void y_fluxes(const FaceVelocity& vel, double area_dt, int jf, int k, double* F) const {
+    if (jf == 0 || jf == s.ny) {
+      std::fill_n(F, s.nx, 0.0);
+      return;
+    }
+    const double m = rho_face[size_t(jf)] * area_dt;
+    const double* v = &vel.v[vel.iv(0, jf, k)];
+    const uint8_t* c = &cy[vy(0, jf, k)];
+    for (int i = 0; i < s.nx; ++i) F[i] = c[i] ? m * v[i] : 0.0;
+  }
+  void z_fluxes(const FaceVelocity& vel, double area_dt, int kk, int j, double* F) const {
+    const double m = rho_cell[size_t(j)] * area_dt;
+    const double* w = &vel.w[vel.iw(0, j, kk < s.nz || !pz ? kk : 0)];
+    const uint8_t* c = &cz[wz(0, j, kk)];
+    for (int i = 0; i < s.nx; ++i) F[i] = c[i] ? m * w[i] : 0.0;
+  }
 };
 
-void check_inputs(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
-  const GridShape& s = vel.shape;
+namespace {
+
+using Geometry = AdvectGeometry::Impl;
+
+/// The mass fluxes of one step over a geometry.
+struct Setup {
+  const Geometry* g = nullptr;
+  std::vector<double> fx, fy, fz;  // mass flux over dt per face, kg, FaceVelocity layout; 0 where closed
+};
+
+void check_domain(const GridShape& s, const AdvectDomain& d) {
   WG_CHECK_MSG(s.nx > 0 && s.ny > 0 && s.nz > 0 && s.dx > 0.0, "advect: empty grid {}x{}x{}", s.nx, s.ny, s.nz);
-  WG_CHECK_MSG(vel.u.size() == size_t(s.nx + 1) * size_t(s.ny) * size_t(s.nz) &&
-                   vel.v.size() == size_t(s.nx) * size_t(s.ny + 1) * size_t(s.nz) &&
-                   vel.w.size() == size_t(s.nx) * size_t(s.ny) * size_t(s.nz + 1),
-               "advect: face velocity arrays do not match the grid");
   WG_CHECK_MSG(d.base != nullptr && d.base->rho_cell.size() == size_t(s.ny) && d.base->rho_face.size() == size_t(s.ny + 1),
                "advect: base state needs rho_cell [ny] and rho_face [ny + 1]");
   WG_CHECK_MSG(d.solid == nullptr || (d.solid->shape.nx == s.nx && d.solid->shape.ny == s.ny &&
                                       d.solid->shape.nz == s.nz && d.solid->solid.size() == s.cells()),
                "advect: solid mask does not match the grid");
+}
+
+void check_velocity(const FaceVelocity& vel, const GridShape& g, double dt) {
+  const GridShape& s = vel.shape;
+  WG_CHECK_MSG(s.nx == g.nx && s.ny == g.ny && s.nz == g.nz, "advect: velocity grid {}x{}x{} against the domain's {}x{}x{}", s.nx,
+               s.ny, s.nz, g.nx, g.ny, g.nz);
+  WG_CHECK_MSG(vel.u.size() == size_t(s.nx + 1) * size_t(s.ny) * size_t(s.nz) &&
+                   vel.v.size() == size_t(s.nx) * size_t(s.ny + 1) * size_t(s.nz) &&
+                   vel.w.size() == size_t(s.nx) * size_t(s.ny) * size_t(s.nz + 1),
+               "advect: face velocity arrays do not match the grid");
   WG_CHECK_MSG(std::isfinite(dt) && dt >= 0.0, "advect: dt = {}", dt);
 }
 
-/// Mass fluxes F = ρ₀_face u dx² dt on every face open to flux (zero elsewhere) and which of
-/// each face's outer neighbours are there.
-// `flags`: also the faces' flags (ox, oy, oz), which only the stages read
-Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt, bool flags = true) {
-  check_inputs(vel, d, dt);
-  Setup st;
-  st.s = vel.shape;
+void check_inputs(const FaceVelocity& vel, const AdvectDomain& d, double dt) {
+  check_domain(vel.shape, d);
+  check_velocity(vel, vel.shape, dt);
+}
+
+/// Which faces are open to flux and which of each face's outer neighbours are there.
+std::shared_ptr<const Geometry> make_geometry(const GridShape& shape, const AdvectDomain& d) {
+  check_domain(shape, d);
+  auto g = std::make_shared<Geometry>();
+  Geometry& st = *g;
+  st.s = shape;
   const GridShape& s = st.s;
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   st.solid = d.solid ? d.solid->solid.data() : nullptr;
@@ -121,19 +173,18 @@ Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt, bool
   st.pz = d.z == Lateral::Periodic;
   st.limiter = d.limiter;
   st.skip_zero_rows = d.skip_zero_rows;
-  st.fx.assign(vel.u.size(), 0.0);
-  st.fy.assign(vel.v.size(), 0.0);
-  st.fz.assign(vel.w.size(), 0.0);
-  if (flags) {
-    st.ox.assign(vel.u.size(), 0);
-    st.oy.assign(vel.v.size(), 0);
-    st.oz.assign(vel.w.size(), 0);
-  }
+  st.rho_cell = d.base->rho_cell;
+  st.rho_face = d.base->rho_face;
+  const size_t nu = size_t(nx + 1) * size_t(ny) * size_t(nz), nv = size_t(nx) * size_t(ny + 1) * size_t(nz),
+               nw = size_t(nx) * size_t(ny) * size_t(nz + 1);
+  st.cx.assign(nu, 0);
+  st.cy.assign(nv, 0);
+  st.cz.assign(nw, 0);
+  st.ox.assign(nu, 0);
+  st.oy.assign(nv, 0);
+  st.oz.assign(nw, 0);
   st.inv_mass.resize(size_t(ny));
   for (int j = 0; j < ny; ++j) st.inv_mass[size_t(j)] = 1.0 / (d.base->rho_cell[size_t(j)] * s.cell_volume());
-  const double area_dt = s.dx * s.dx * dt;
-  const auto& rc = d.base->rho_cell;
-  const auto& rf = d.base->rho_face;
   // 1 per fluid cell; a missing row reads as `none` where a face asks whether its outer cells
   // are there, as `ones` where an open side's face asks whether its outside closes it
   std::vector<uint8_t> there(s.cells(), 1);
@@ -148,23 +199,20 @@ Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt, bool
     std::vector<uint8_t> pad(size_t(nx) + 4, 0);  // a row of flags with two more each side
     for (int k = int(k0); k < int(k1); ++k)
       for (int j = 0; j < ny; ++j) {
-        const double m = rc[size_t(j)] * area_dt;
         const size_t row = s.index(0, j, k);
         // x faces of row (j, k): face i has cells i − 2 … i + 1 at pad[i … i + 3]
         std::copy_n(&there[row], nx, pad.begin() + 2);
         for (int e : {-2, -1, nx, nx + 1}) pad[size_t(e + 2)] = st.px ? there[row + size_t(along(e, nx, true))] : 0;
-        double* F = &st.fx[st.ux(0, j, k)];
-        uint8_t* ok = flags ? &st.ox[st.ux(0, j, k)] : nullptr;
-        const double* u = &vel.u[vel.iu(0, j, k)];
-        for (int i = 0; i <= nx; ++i) F[i] = pad[size_t(i) + 1] && pad[size_t(i) + 2] ? m * u[i] : 0.0;
-        if (flags)
-          for (int i = 0; i <= nx; ++i) ok[i] = uint8_t(pad[size_t(i)] | pad[size_t(i) + 3] << 1);
+        uint8_t* c = &st.cx[st.ux(0, j, k)];
+        uint8_t* ok = &st.ox[st.ux(0, j, k)];
+        for (int i = 0; i <= nx; ++i) c[i] = uint8_t(pad[size_t(i) + 1] && pad[size_t(i) + 2]);
+        for (int i = 0; i <= nx; ++i) ok[i] = uint8_t(pad[size_t(i)] | pad[size_t(i) + 3] << 1);
         if (st.px) {  // the face nx is the face 0
-          F[nx] = F[0];
-          if (flags) ok[nx] = ok[0];
+          c[nx] = c[0];
+          ok[nx] = ok[0];
         } else {  // an open side's face is closed only by its one cell
-          F[0] = pad[2] ? m * u[0] : 0.0;
-          F[nx] = pad[size_t(nx) + 1] ? m * u[nx] : 0.0;
+          c[0] = pad[2];
+          c[nx] = pad[size_t(nx) + 1];
         }
         // y faces of row j; the walls j = 0 and j = ny stay closed
         if (j > 0) {
@@ -172,27 +220,43 @@ Setup make_setup(const FaceVelocity& vel, const AdvectDomain& d, double dt, bool
           const uint8_t* tR = &there[row];
           const uint8_t* tLL = j >= 2 ? tL - nx : none.data();
           const uint8_t* tRR = j + 1 < ny ? tR + nx : none.data();
-          const double* v = &vel.v[vel.iv(0, j, k)];
-          const double mf = rf[size_t(j)] * area_dt;
-          for (int i = 0; i < nx; ++i) st.fy[st.vy(i, j, k)] = tL[i] && tR[i] ? mf * v[i] : 0.0;
-          if (flags)
-            for (int i = 0; i < nx; ++i) st.oy[st.vy(i, j, k)] = uint8_t(tLL[i] | tRR[i] << 1);
+          for (int i = 0; i < nx; ++i) st.cy[st.vy(i, j, k)] = uint8_t(tL[i] && tR[i]);
+          for (int i = 0; i < nx; ++i) st.oy[st.vy(i, j, k)] = uint8_t(tLL[i] | tRR[i] << 1);
         }
         // z faces of layer k (and of layer nz, by the last slab); Periodic: layer nz is layer 0
         for (int kk = k; kk <= (k + 1 == nz ? nz : k); ++kk) {
           const Stencil t = stencil(kk, nz, st.pz);
-          auto layer_of = [&](int c, const std::vector<uint8_t>& missing) {
-            return c >= 0 ? &there[s.index(0, j, c)] : missing.data();
+          auto layer_of = [&](int cl, const std::vector<uint8_t>& missing) {
+            return cl >= 0 ? &there[s.index(0, j, cl)] : missing.data();
           };
           const uint8_t *tLL = layer_of(t.LL, none), *tL = layer_of(t.L, ones), *tR = layer_of(t.R, ones), *tRR = layer_of(t.RR, none);
-          const double* w = &vel.w[vel.iw(0, j, kk < nz || !st.pz ? kk : 0)];
-          for (int i = 0; i < nx; ++i) st.fz[st.wz(i, j, kk)] = tL[i] && tR[i] ? m * w[i] : 0.0;
-          if (flags)
-            for (int i = 0; i < nx; ++i) st.oz[st.wz(i, j, kk)] = uint8_t(tLL[i] | tRR[i] << 1);
+          for (int i = 0; i < nx; ++i) st.cz[st.wz(i, j, kk)] = uint8_t(tL[i] && tR[i]);
+          for (int i = 0; i < nx; ++i) st.oz[st.wz(i, j, kk)] = uint8_t(tLL[i] | tRR[i] << 1);
         }
       }
   });
-  return st;
+  return g;
+}
+
+/// Mass fluxes F = ρ₀_face u dx² dt on every face open to flux (zero elsewhere), into the
+/// setup's arrays (kept from its last step: every face is written).
+void make_fluxes(Setup& st, const FaceVelocity& vel, double dt) {
+  const Geometry& g = *st.g;
+  check_velocity(vel, g.s, dt);
+  const GridShape& s = g.s;
+  st.fx.resize(vel.u.size());
+  st.fy.resize(vel.v.size());
+  st.fz.resize(vel.w.size());
+  const double area_dt = s.dx * s.dx * dt;
+  parallel_for(size_t(s.nz), 1, [&](size_t k0, size_t k1) {
+    for (int k = int(k0); k < int(k1); ++k)
+      for (int j = 0; j < s.ny; ++j) {
+        g.x_fluxes(vel, area_dt, j, k, &st.fx[g.ux(0, j, k)]);
+        g.y_fluxes(vel, area_dt, j, k, &st.fy[g.vy(0, j, k)]);
+        if (j + 1 == s.ny) g.y_fluxes(vel, area_dt, s.ny, k, &st.fy[g.vy(0, s.ny, k)]);
+        for (int kk = k; kk <= (k + 1 == s.nz ? s.nz : k); ++kk) g.z_fluxes(vel, area_dt, kk, j, &st.fz[g.wz(0, j, kk)]);
+      }
+  });
 }
 
 // ---- one forward-Euler evaluation: the face fluxes G = F · q_face of a state ------------------
@@ -204,10 +268,10 @@ struct Inflows {
 Inflows tabulate(const InflowValue& f, const Setup& st) {
   Inflows in;
   for (int sd = 0; sd < 4; ++sd) {
-    const bool open = sd < 2 ? !st.px : !st.pz;
-    in.side[size_t(sd)].assign(size_t(st.s.ny), 0.0);
+    const bool open = sd < 2 ? !st.g->px : !st.g->pz;
+    in.side[size_t(sd)].assign(size_t(st.g->s.ny), 0.0);
     if (open && f)
-      for (int j = 0; j < st.s.ny; ++j) in.side[size_t(sd)][size_t(j)] = f(Side(sd), j);
+      for (int j = 0; j < st.g->s.ny; ++j) in.side[size_t(sd)][size_t(j)] = f(Side(sd), j);
   }
   return in;
 }
@@ -235,13 +299,13 @@ struct RowFluxes {
 
   /// x faces 0 … nx of row (j, k): face i reads cells i − 2 … i + 1, pad[i … i + 3]
   void x(int j, int k, std::vector<double>& pad, double* G) const {
-    const size_t row = st.s.index(0, j, k);
+    const size_t row = st.g->s.index(0, j, k);
     std::copy_n(q + row, nx, pad.begin() + 2);
-    if (st.px)
+    if (st.g->px)
       for (int e : {-2, -1, nx, nx + 1}) pad[size_t(e + 2)] = q[row + size_t(along(e, nx, true))];
-    const double* F = &st.fx[st.ux(0, j, k)];
-    face_line<L>(size_t(nx) + 1, F, &st.ox[st.ux(0, j, k)], pad.data(), pad.data() + 1, pad.data() + 2, pad.data() + 3, G);
-    if (!st.px) {
+    const double* F = &st.fx[st.g->ux(0, j, k)];
+    face_line<L>(size_t(nx) + 1, F, &st.g->ox[st.g->ux(0, j, k)], pad.data(), pad.data() + 1, pad.data() + 2, pad.data() + 3, G);
+    if (!st.g->px) {
       G[0] = open_side_flux(F[0], true, in.side[0][size_t(j)], q[row]);
       G[nx] = open_side_flux(F[nx], false, in.side[1][size_t(j)], q[row + size_t(nx - 1)]);
     }
@@ -253,22 +317,22 @@ struct RowFluxes {
       std::fill_n(G, nx, 0.0);
       return;
     }
-    const double* rL = q + st.s.index(0, jf - 1, k);
-    const double* rR = q + st.s.index(0, jf, k);
-    face_line<L>(size_t(nx), &st.fy[st.vy(0, jf, k)], &st.oy[st.vy(0, jf, k)], jf >= 2 ? rL - nx : rL, rL, rR,
+    const double* rL = q + st.g->s.index(0, jf - 1, k);
+    const double* rR = q + st.g->s.index(0, jf, k);
+    face_line<L>(size_t(nx), &st.fy[st.g->vy(0, jf, k)], &st.g->oy[st.g->vy(0, jf, k)], jf >= 2 ? rL - nx : rL, rL, rR,
                  jf + 1 < ny ? rR + nx : rR, G);
   }
   /// z faces of face layer kk (between cell layers kk − 1 and kk; periodic: layer nz is 0),
   /// row j
   void z(int kk, int j, double* G) const {
-    const double* Fz = &st.fz[st.wz(0, j, kk)];
-    const Stencil t = stencil(kk, nz, st.pz);
+    const double* Fz = &st.fz[st.g->wz(0, j, kk)];
+    const Stencil t = stencil(kk, nz, st.g->pz);
     auto layer_row = [&](int c, int fallback) { return q + size_t(c >= 0 ? c : fallback) * layer + size_t(j) * size_t(nx); };
     const double* zL = layer_row(t.L, t.R);
     const double* zR = layer_row(t.R, t.L);
-    face_line<L>(size_t(nx), Fz, &st.oz[st.wz(0, j, kk)], layer_row(t.LL, t.L >= 0 ? t.L : t.R), zL, zR,
+    face_line<L>(size_t(nx), Fz, &st.g->oz[st.g->wz(0, j, kk)], layer_row(t.LL, t.L >= 0 ? t.L : t.R), zL, zR,
                  layer_row(t.RR, t.R >= 0 ? t.R : t.L), G);
-    if (!st.pz && (kk == 0 || kk == nz)) {
+    if (!st.g->pz && (kk == 0 || kk == nz)) {
       const double qin = in.side[kk == 0 ? 2 : 3][size_t(j)];
       const double* cell = kk == 0 ? zR : zL;
       for (int i = 0; i < nx; ++i) G[i] = open_side_flux(Fz[i], kk == 0, qin, cell[i]);
@@ -285,7 +349,7 @@ struct RowFluxes {
 template <Limiter L>
 void stage(const Setup& st, const double* q, const Inflows& in, const double* q0, const double* qs, double* out, double keep,
            SideFluxes& sides) {
-  const GridShape& s = st.s;
+  const GridShape& s = st.g->s;
   const double rest = 1.0 - keep;
   const int nx = s.nx, ny = s.ny, nz = s.nz;
   const size_t layer = size_t(nx) * size_t(ny);
@@ -300,7 +364,7 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
       // v ≠ 0 (±0 are zero) as its bits without the sign: 64-bit words throughout, so the
       // loop vectorises 8 wide (a byte result would make it 64 wide, the row mostly scalar)
       const double* v = q + r * size_t(nx);
-      uint64_t any = st.skip_zero_rows ? 0 : 1;
+      uint64_t any = st.g->skip_zero_rows ? 0 : 1;
       for (int i = 0; i < nx; ++i) any |= std::bit_cast<uint64_t>(v[i]) << 1;
       live[r] = uint8_t(any != 0);
     }
@@ -312,15 +376,15 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
   }
   const auto live_row = [&](int j, int k) { return live[size_t(k) * size_t(ny) + size_t(j)] != 0; };
   const auto x_live = [&](int j, int k) {
-    return live_row(j, k) || (!st.px && (inflow[0][size_t(j)] || inflow[1][size_t(j)]));
+    return live_row(j, k) || (!st.g->px && (inflow[0][size_t(j)] || inflow[1][size_t(j)]));
   };
   const auto y_live = [&](int jf, int k) {  // the walls jf = 0 and jf = ny carry nothing anyway
     return (jf > 0 && live_row(jf - 1, k)) || (jf < ny && live_row(jf, k));
   };
   const auto z_live = [&](int kk, int j) {
-    const Stencil t = stencil(kk, nz, st.pz);
+    const Stencil t = stencil(kk, nz, st.g->pz);
     if ((t.L >= 0 && live_row(j, t.L)) || (t.R >= 0 && live_row(j, t.R))) return true;
-    return !st.pz && ((kk == 0 && inflow[2][size_t(j)]) || (kk == nz && inflow[3][size_t(j)]));
+    return !st.g->pz && ((kk == 0 && inflow[2][size_t(j)]) || (kk == nz && inflow[3][size_t(j)]));
   };
   // slabs of several layers, so that few z faces are computed twice (once by each slab)
   parallel_for(size_t(nz), std::max<size_t>(1, size_t(nz) / 16), [&](size_t k0, size_t k1) {
@@ -342,12 +406,12 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
       for (int j = 0; j < ny; ++j) {
         if (x_live(j, k)) rows.x(j, k, pad, gx.data());
         else std::fill(gx.begin(), gx.end(), 0.0);
-        if (!st.px) {
+        if (!st.g->px) {
           sides.x0[size_t(k) * size_t(ny) + size_t(j)] = gx[0];
           sides.x1[size_t(k) * size_t(ny) + size_t(j)] = gx[size_t(nx)];
         }
         y_row(j + 1, k, gy_top.data());
-        const double inv_m = st.inv_mass[size_t(j)];
+        const double inv_m = st.g->inv_mass[size_t(j)];
         const double* gzb = &gz_bottom[size_t(j) * size_t(nx)];
         const double* gzt = &gz_top[size_t(j) * size_t(nx)];
         const size_t row = s.index(0, j, k);
@@ -355,16 +419,16 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
         // a mask of 64-bit words made in a loop of its own (bytes in the update's loop would
         // make its vectors 64 cells wide, most of a row left to the scalar remainder)
         const uint64_t* keep_row = nullptr;
-        if (st.solid && st.solid_rows[size_t(k) * size_t(ny) + size_t(j)]) {
-          const uint8_t* solid_row = st.solid + row;
+        if (st.g->solid && st.g->solid_rows[size_t(k) * size_t(ny) + size_t(j)]) {
+          const uint8_t* solid_row = st.g->solid + row;
           for (int i = 0; i < nx; ++i) fluid_mask[size_t(i)] = uint64_t(0) - uint64_t(solid_row[i] == 0);
           keep_row = fluid_mask.data();
         }
         update_row(n, gx.data(), gy_bottom.data(), gy_top.data(), gzb, gzt, qs + row, q0 + row, keep_row, inv_m, keep, rest, out + row);
         gy_bottom.swap(gy_top);
       }
-      if (!st.pz && k == 0) std::copy(gz_bottom.begin(), gz_bottom.end(), sides.z0.begin());
-      if (!st.pz && k == nz - 1) std::copy(gz_top.begin(), gz_top.end(), sides.z1.begin());
+      if (!st.g->pz && k == 0) std::copy(gz_bottom.begin(), gz_bottom.end(), sides.z0.begin());
+      if (!st.g->pz && k == nz - 1) std::copy(gz_top.begin(), gz_top.end(), sides.z1.begin());
       gz_bottom.swap(gz_top);
     }
   });
@@ -372,7 +436,7 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
 
 void stage(const Setup& st, const double* q, const Inflows& in, const double* q0, const double* qs, double* out, double keep,
            SideFluxes& sides) {
-  switch (st.limiter) {
+  switch (st.g->limiter) {
     case Limiter::Koren: return stage<Limiter::Koren>(st, q, in, q0, qs, out, keep, sides);
     case Limiter::MonotonizedCentral: return stage<Limiter::MonotonizedCentral>(st, q, in, q0, qs, out, keep, sides);
     case Limiter::VanLeer: return stage<Limiter::VanLeer>(st, q, in, q0, qs, out, keep, sides);
@@ -383,9 +447,9 @@ void stage(const Setup& st, const double* q, const Inflows& in, const double* q0
 /// The mass entering through open sides in one stage, summed in a fixed order.
 double boundary_mass(const Setup& st, const SideFluxes& b) {
   CompensatedSum sum;
-  if (!st.px)
+  if (!st.g->px)
     for (size_t r = 0; r < b.x0.size(); ++r) sum.add(b.x0[r]), sum.add(-b.x1[r]);
-  if (!st.pz)
+  if (!st.g->pz)
     for (size_t r = 0; r < b.z0.size(); ++r) sum.add(b.z0[r]), sum.add(-b.z1[r]);
   return sum.value();
 }
@@ -404,25 +468,25 @@ struct Work {
 /// positivity bound of one stage holds for a step of Courant (s − 1)·kAdvectCourantLimit; s = 2
 /// is Heun's SSP-RK2. Returns the boundary mass: (s − 1)/s times the stages' sum.
 double step(const Setup& st, ScalarField& field, const InflowValue& inflow, int stages, Work& w) {
-  WG_CHECK_MSG(field.shape.nx == st.s.nx && field.shape.ny == st.s.ny && field.shape.nz == st.s.nz &&
-                   field.v.size() == st.s.cells(),
+  WG_CHECK_MSG(field.shape.nx == st.g->s.nx && field.shape.ny == st.g->s.ny && field.shape.nz == st.g->s.nz &&
+                   field.v.size() == st.g->s.cells(),
                "advect: field {}x{}x{} does not match the grid {}x{}x{}", field.shape.nx, field.shape.ny,
-               field.shape.nz, st.s.nx, st.s.ny, st.s.nz);
+               field.shape.nz, st.g->s.nx, st.g->s.ny, st.g->s.nz);
   const Inflows in = tabulate(inflow, st);
   double* q = field.v.data();
   const double* src = q;
-  if (st.solid) {  // whatever the caller keeps in solid cells never enters a sum
+  if (st.g->solid) {  // whatever the caller keeps in solid cells never enters a sum
     // rows without solids as they are; a byte's test beside doubles would make the whole loop's
     // vectors 64 cells wide (decision 73), so only the rows with solids take it
-    const size_t nx = size_t(st.s.nx), ny = size_t(st.s.ny);
-    parallel_for(size_t(st.s.nz), 1, [&](size_t k0, size_t k1) {
+    const size_t nx = size_t(st.g->s.nx), ny = size_t(st.g->s.ny);
+    parallel_for(size_t(st.g->s.nz), 1, [&](size_t k0, size_t k1) {
       for (size_t r = k0 * ny; r < k1 * ny; ++r) {
         const size_t c0 = r * nx;
-        if (!st.solid_rows[r]) {
+        if (!st.g->solid_rows[r]) {
           std::copy_n(q + c0, nx, w.clean.data() + c0);
           continue;
         }
-        for (size_t c = c0; c < c0 + nx; ++c) w.clean[c] = st.solid[c] ? 0.0 : q[c];
+        for (size_t c = c0; c < c0 + nx; ++c) w.clean[c] = st.g->solid[c] ? 0.0 : q[c];
       }
     });
     src = w.clean.data();
@@ -446,25 +510,46 @@ double step(const Setup& st, ScalarField& field, const InflowValue& inflow, int 
 
 }  // namespace
 
-double max_courant(const FaceVelocity& vel, const AdvectDomain& domain, double dt) {
-  const Setup st = make_setup(vel, domain, dt, false);
-  const GridShape& s = st.s;
+AdvectGeometry::AdvectGeometry(const GridShape& shape, const AdvectDomain& domain) : m(make_geometry(shape, domain)) {}
+
+const GridShape& AdvectGeometry::shape() const { return m->s; }
+
+double max_courant(const FaceVelocity& vel, const AdvectGeometry& geometry, double dt) {
+  const Geometry& g = *geometry.m;
+  check_velocity(vel, g.s, dt);
+  const GridShape& s = g.s;
+  const int nx = s.nx;
+  const double area_dt = s.dx * s.dx * dt;
   std::vector<double> slab(size_t(s.nz), 0.0);
   parallel_for(size_t(s.nz), 1, [&](size_t k0, size_t k1) {
+    // a row's fluxes: x faces, y faces below and above, z faces behind and ahead
+    const size_t n = size_t(nx);
+    std::vector<double> fx(n + 1), fyb(n), fyt(n), fzb(n), fzt(n);
     for (int k = int(k0); k < int(k1); ++k) {
       double m = 0.0;
-      for (int j = 0; j < s.ny; ++j)
-        for (int i = 0; i < s.nx; ++i) {
-          if (!st.fluid(s.index(i, j, k))) continue;
-          const double out = std::max(-st.fx[st.ux(i, j, k)], 0.0) + std::max(st.fx[st.ux(i + 1, j, k)], 0.0) +
-                             std::max(-st.fy[st.vy(i, j, k)], 0.0) + std::max(st.fy[st.vy(i, j + 1, k)], 0.0) +
-                             std::max(-st.fz[st.wz(i, j, k)], 0.0) + std::max(st.fz[st.wz(i, j, k + 1)], 0.0);
-          m = std::max(m, out * st.inv_mass[size_t(j)]);
+      for (int j = 0; j < s.ny; ++j) {
+        g.x_fluxes(vel, area_dt, j, k, fx.data());
+        g.y_fluxes(vel, area_dt, j, k, fyb.data());
+        g.y_fluxes(vel, area_dt, j + 1, k, fyt.data());
+        g.z_fluxes(vel, area_dt, k, j, fzb.data());
+        g.z_fluxes(vel, area_dt, k + 1, j, fzt.data());
+        const size_t row = s.index(0, j, k);
+        for (int i = 0; i < nx; ++i) {
+          if (!g.fluid(row + size_t(i))) continue;
+          const size_t f = size_t(i);
+          const double out = std::max(-fx[f], 0.0) + std::max(fx[f + 1], 0.0) + std::max(-fyb[f], 0.0) + std::max(fyt[f], 0.0) +
+                             std::max(-fzb[f], 0.0) + std::max(fzt[f], 0.0);
+          m = std::max(m, out * g.inv_mass[size_t(j)]);
         }
+      }
       slab[size_t(k)] = m;
     }
   });
   return *std::max_element(slab.begin(), slab.end());
+}
+
+double max_courant(const FaceVelocity& vel, const AdvectDomain& domain, double dt) {
+  return max_courant(vel, AdvectGeometry(vel.shape, domain), dt);
 }
 
 int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double dt) {
@@ -473,41 +558,51 @@ int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double 
 }
 
 struct AdvectStep::Impl {
+  std::shared_ptr<const Geometry> geometry;
   Setup st;
-  int stages = 2;
-  bool empty = false;                // dt = 0: nothing moves
+  int stages = 0;                   // 0: not set
+  bool empty = false;               // dt = 0: nothing moves
   mutable std::vector<Work> slots;  // per slot, allocated at its first use
 };
 
-AdvectStep::AdvectStep(const FaceVelocity& vel, const AdvectDomain& domain, double dt, int stages, int slots)
-    : m(std::make_unique<Impl>()) {
-  WG_CHECK_MSG(stages >= 2, "advect: {} stages", stages);
+AdvectStep::AdvectStep(const AdvectGeometry& geometry, int slots) : m(std::make_unique<Impl>()) {
   WG_CHECK_MSG(slots >= 1, "advect: {} slots", slots);
-  m->stages = stages;
-  if (dt == 0.0) {
-    check_inputs(vel, domain, dt);
-    m->empty = true;
-    return;
-  }
-  m->st = make_setup(vel, domain, stages == 2 ? dt : dt / double(stages - 1));
+  m->geometry = geometry.m;
+  m->st.g = m->geometry.get();
   m->slots.resize(size_t(slots));
+}
+
+AdvectStep::AdvectStep(const FaceVelocity& vel, const AdvectDomain& domain, double dt, int stages, int slots)
+    : AdvectStep(AdvectGeometry(vel.shape, domain), slots) {
+  set(vel, dt, stages);
 }
 
 AdvectStep::~AdvectStep() = default;
 
+void AdvectStep::set(const FaceVelocity& vel, double dt, int stages) {
+  WG_CHECK_MSG(stages >= 2, "advect: {} stages", stages);
+  check_velocity(vel, m->geometry->s, dt);
+  m->stages = stages;
+  m->empty = dt == 0.0;
+  if (!m->empty) make_fluxes(m->st, vel, stages == 2 ? dt : dt / double(stages - 1));
+}
+
 double AdvectStep::run(const AdvectField& field, int slot) const {
   WG_CHECK_MSG(field.q != nullptr, "advect: a null field");
+  WG_CHECK_MSG(m->stages >= 2, "advect: a step run before its velocity was set");
   if (m->empty) return 0.0;
   WG_CHECK_MSG(slot >= 0 && size_t(slot) < m->slots.size(), "advect: slot {} of {}", slot, m->slots.size());
   const Setup& st = m->st;
+  const GridShape& s = st.g->s;
   Work& w = m->slots[size_t(slot)];
+  // solid cells of the stage buffers are never written, so they stay the 0 they start with
   if (w.q1.empty()) {
-    const size_t xs = st.px ? 0 : size_t(st.s.nz) * size_t(st.s.ny), zs = st.pz ? 0 : size_t(st.s.ny) * size_t(st.s.nx);
+    const size_t xs = st.g->px ? 0 : size_t(s.nz) * size_t(s.ny), zs = st.g->pz ? 0 : size_t(s.ny) * size_t(s.nx);
     w.sides = {std::vector<double>(xs), std::vector<double>(xs), std::vector<double>(zs), std::vector<double>(zs)};
-    w.q1.assign(st.s.cells(), 0.0);
-    w.q2.assign(m->stages > 2 ? st.s.cells() : 0, 0.0);
-    w.clean.assign(st.solid ? st.s.cells() : 0, 0.0);
+    w.q1.assign(s.cells(), 0.0);
+    w.clean.assign(st.g->solid ? s.cells() : 0, 0.0);
   }
+  if (m->stages > 2 && w.q2.empty()) w.q2.assign(s.cells(), 0.0);
   return step(st, *field.q, field.inflow, m->stages, w);
 }
 

@@ -71,6 +71,24 @@ struct AdvectField {
 /// value is at most twice the upwind cell's q; SSP-RK2 is a convex combination of such stages.
 inline constexpr double kAdvectCourantLimit = 0.5;
 
+/// @brief What the mass fluxes need of a domain besides the velocity — which faces are open to
+/// flux (not touching a solid cell or a wall) and which of each face's outer cells are there —
+/// made once (in parallel, 2 bytes per face) and shared by the steps in that domain
+/// (`max_courant` and `AdvectStep` below), which then only multiply velocities. Keeps the
+/// domain's solid mask by pointer (it must outlive the geometry) and a copy of its densities.
+/// Copies share one geometry.
+class AdvectGeometry {
+ public:
+  AdvectGeometry(const GridShape& shape, const AdvectDomain& domain);
+  const GridShape& shape() const;
+  struct Impl;
+
+ private:
+  friend class AdvectStep;
+  friend double max_courant(const FaceVelocity& vel, const AdvectGeometry& geometry, double dt);
+  std::shared_ptr<const Impl> m;
+};
+
 /// @brief The largest over fluid cells of C = Σ_outflow faces |F| / (ρ₀_cell dx³), with
 /// F = ρ₀_face u dx² dt on the faces open to flux (faces touching a solid cell, the walls at
 /// y = 0 and y = ny·dx, and the x face i = nx / the z face k = nz when Periodic are ignored, as
@@ -78,6 +96,9 @@ inline constexpr double kAdvectCourantLimit = 0.5;
 /// uniform diagonal wind first undershoots at C ≈ 0.7, in a wind along x at C ≈ 0.9).
 /// O(cells), parallel.
 double max_courant(const FaceVelocity& vel, const AdvectDomain& domain, double dt);
+/// @brief The same over a geometry made once for the domain: the same value, without the
+/// geometry's set-up; the face fluxes are made row by row, never stored.
+double max_courant(const FaceVelocity& vel, const AdvectGeometry& geometry, double dt);
 
 /// @brief The number of equal sub-steps of dt that keep max_courant ≤ kAdvectCourantLimit (≥ 1).
 int advect_substeps(const FaceVelocity& vel, const AdvectDomain& domain, double dt);
@@ -133,9 +154,17 @@ std::vector<double> advect_ssp(std::span<const AdvectField> fields, const FaceVe
 /// [0, slots) (the stage buffers, about 24 bytes a cell, allocated at a slot's first use): so
 /// the fields can be shared out between threads as they come free, each field's bytes the
 /// same whichever thread moves it. `run` returns the field's boundary mass.
+/// A step kept from one call to the next (the second constructor, then `set` each step) keeps
+/// its flux arrays and stage buffers, so a model's steps allocate nothing; `set` must not run
+/// beside `run`.
 class AdvectStep {
  public:
   AdvectStep(const FaceVelocity& vel, const AdvectDomain& domain, double dt, int stages, int slots = 1);
+  /// @brief A step over `geometry` with no velocity yet: `set` it before `run`.
+  explicit AdvectStep(const AdvectGeometry& geometry, int slots = 1);
+  /// @brief Makes the mass fluxes of the step dt of `stages` stages in `vel` (on the geometry's
+  /// grid), the same bytes as the first constructor's.
+  void set(const FaceVelocity& vel, double dt, int stages);
   ~AdvectStep();
   AdvectStep(const AdvectStep&) = delete;
   AdvectStep& operator=(const AdvectStep&) = delete;

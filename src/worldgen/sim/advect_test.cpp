@@ -502,6 +502,52 @@ TEST(Advect, AStepSharedOutBetweenThreadsGivesTheSameBytes) {
   EXPECT_THROW(step.run(a[0], 2), std::exception);  // a slot it does not have
 }
 
+TEST(Advect, AStepKeptBetweenStepsGivesTheSameBytes) {
+  // one geometry and one AdvectStep set anew each step (as the weather model keeps them),
+  // through winds of different strengths and stage counts and a step of dt = 0, against a
+  // step made from the domain each time: its buffers kept from a longer or shorter step
+  // before must not show
+  const BaseState b = anelastic_base(kBox);
+  SolidMask solid(kBox);
+  for (int k = 0; k < kBox.nz; ++k)
+    for (int i = 0; i < kBox.nx; ++i)
+      for (int j = 0; j < 1 + (i + 2 * k) % 4; ++j) solid.solid[kBox.index(i, j, k)] = 1;
+  for (int k = 5; k < 9; ++k)
+    for (int j = 8; j < 11; ++j)
+      for (int i = 10; i < 13; ++i) solid.solid[kBox.index(i, j, k)] = 1;
+  AdvectDomain d{&b, &solid};
+  d.x = Lateral::Open;
+  const FaceVelocity base = solenoidal_velocity(kBox, b, 22);
+  const AdvectGeometry geometry(kBox, d);
+  EXPECT_EQ(geometry.shape().nx, kBox.nx);
+  AdvectStep kept(geometry, 2);
+  const ScalarField start = random_field(kBox, 40, 0.0, 1.0);
+  ScalarField mine = start, theirs = start;
+  const InflowValue in = [](Side side, int j) { return side == Side::XMin ? 0.01 * j : 0.0; };
+  const double dt = 3.0;
+  const double unit = max_courant(base, d, dt);
+  EXPECT_THROW(kept.run({&mine, in}), std::exception);  // no velocity set yet
+  int slot = 0;
+  for (double courant : {1.3, 0.2, 0.9, 0.0, 1.6, 0.4}) {
+    FaceVelocity v = base;
+    scale(v, courant / unit);
+    const double c = max_courant(v, geometry, dt);
+    EXPECT_EQ(c, max_courant(v, d, dt)) << courant;
+    const int stages = ssp_stages(c);
+    const double h = courant == 0.0 ? 0.0 : dt;
+    kept.set(v, h, stages);
+    const double got = kept.run({&mine, in}, slot);
+    const double expect = AdvectStep(v, d, h, stages).run({&theirs, in});
+    EXPECT_EQ(got, expect) << courant;
+    EXPECT_EQ(std::memcmp(mine.v.data(), theirs.v.data(), mine.v.size() * sizeof(double)), 0) << courant;
+    slot = 1 - slot;
+  }
+  EXPECT_NE(std::memcmp(mine.v.data(), start.v.data(), mine.v.size() * sizeof(double)), 0);  // it moved
+  const FaceVelocity other(shape_of(8, 8, 8, 50.0));
+  EXPECT_THROW(kept.set(other, dt, 2), std::exception);  // another grid's wind
+  EXPECT_THROW(max_courant(other, geometry, dt), std::exception);
+}
+
 TEST(Advect, FirstInflowStepCarriesTheClosedFormMass) {
   // an empty box in a uniform wind +x: in one step ρ₀ q_in u dt dx² enters through each face of the
   // x = 0 side, nothing leaves (the front moves two cells at most)

@@ -34,6 +34,8 @@ Model::Model(const ModelSetup& setup)
   m_domain.base = &m_base;
   m_domain.solid = &m_solid;
   m_domain.x = m_domain.z = m_lateral;
+  m_geometry.emplace(m_shape, m_domain);
+  m_transport = std::make_unique<AdvectStep>(*m_geometry, 2);
 }
 
 Model::~Model() = default;
@@ -244,13 +246,12 @@ StepStats Model::step(double dt) {
     const int ny = m_shape.ny;
     af.push_back({fields[f], [prof, ny](Side side, int j) { return (*prof)[size_t(int(side) * ny + j)]; }});
   }
-  std::optional<AdvectStep> transport;
   double seconds[2][2] = {};  // per slot (0: beside the projection, 1: its thread): transport, physics
   const auto prepare = [&] {
     const auto t = Clock::now();
-    st.courant = max_courant(u_n, m_domain, dt);
+    st.courant = max_courant(u_n, *m_geometry, dt);
     st.advect_stages = ssp_stages(st.courant);
-    transport.emplace(u_n, m_domain, dt, st.advect_stages, 2);
+    m_transport->set(u_n, dt, st.advect_stages);
     seconds[0][0] += since(t);
   };
   MicrophysicsStep physics(moist, m_solid, m_base, dt, precipitation, m_k, m_rain, m_physics_step);
@@ -282,7 +283,7 @@ StepStats Model::step(double dt) {
       for (size_t item = next++; item < n_items; item = next++) {
         if (item < n_fields) {
           const auto t = Clock::now();
-          in[item] = transport->run(af[item], slot);
+          in[item] = m_transport->run(af[item], slot);
           seconds[slot][0] += since(t);
           if (item < 4 && --water_left == 0) raise(water_moved);
           continue;

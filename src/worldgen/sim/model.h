@@ -18,6 +18,7 @@
 #include <functional>
 #include <iosfwd>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -118,6 +119,8 @@ class Model {
   std::vector<double> m_theta_row, m_theta_v_bar;
   std::unique_ptr<PressureProjection> m_projection;
   AdvectDomain m_domain;
+  std::optional<AdvectGeometry> m_geometry;  // the transport's faces, made with the domain
+  std::unique_ptr<AdvectStep> m_transport;   // the scalars' step, its buffers kept between steps
   // inflow profiles per field (θ, q_v, q_c, q_r, tracers…), per side and row
   std::vector<std::vector<double>> m_inflow;  // [field][side·ny + j]
   FaceVelocity m_wind0;                       // the initial wind: open sides' inflow
