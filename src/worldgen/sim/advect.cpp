@@ -522,26 +522,30 @@ double max_courant(const FaceVelocity& vel, const AdvectGeometry& geometry, doub
   const double area_dt = s.dx * s.dx * dt;
   std::vector<double> slab(size_t(s.nz), 0.0);
   parallel_for(size_t(s.nz), 1, [&](size_t k0, size_t k1) {
-    // a row's fluxes: x faces, y faces below and above, z faces behind and ahead
-    const size_t n = size_t(nx);
-    std::vector<double> fx(n + 1), fyb(n), fyt(n), fzb(n), fzt(n);
+    // a row's fluxes: its x faces, its y faces below and above; a layer's z faces behind and
+    // ahead. Each face's flux made once per slab, as the rows and layers pass it on.
+    const size_t n = size_t(nx), layer = n * size_t(s.ny);
+    std::vector<double> fx(n + 1), fyb(n), fyt(n), fzb(layer), fzt(layer);
+    for (int j = 0; j < s.ny; ++j) g.z_fluxes(vel, area_dt, int(k0), j, &fzb[size_t(j) * n]);
     for (int k = int(k0); k < int(k1); ++k) {
+      for (int j = 0; j < s.ny; ++j) g.z_fluxes(vel, area_dt, k + 1, j, &fzt[size_t(j) * n]);
+      g.y_fluxes(vel, area_dt, 0, k, fyb.data());
       double m = 0.0;
       for (int j = 0; j < s.ny; ++j) {
         g.x_fluxes(vel, area_dt, j, k, fx.data());
-        g.y_fluxes(vel, area_dt, j, k, fyb.data());
         g.y_fluxes(vel, area_dt, j + 1, k, fyt.data());
-        g.z_fluxes(vel, area_dt, k, j, fzb.data());
-        g.z_fluxes(vel, area_dt, k + 1, j, fzt.data());
         const size_t row = s.index(0, j, k);
-        for (int i = 0; i < nx; ++i) {
-          if (!g.fluid(row + size_t(i))) continue;
-          const size_t f = size_t(i);
-          const double out = std::max(-fx[f], 0.0) + std::max(fx[f + 1], 0.0) + std::max(-fyb[f], 0.0) + std::max(fyt[f], 0.0) +
-                             std::max(-fzb[f], 0.0) + std::max(fzt[f], 0.0);
+        const double* zb = &fzb[size_t(j) * n];
+        const double* zt = &fzt[size_t(j) * n];
+        for (size_t i = 0; i < n; ++i) {
+          if (!g.fluid(row + i)) continue;
+          const double out = std::max(-fx[i], 0.0) + std::max(fx[i + 1], 0.0) + std::max(-fyb[i], 0.0) + std::max(fyt[i], 0.0) +
+                             std::max(-zb[i], 0.0) + std::max(zt[i], 0.0);
           m = std::max(m, out * g.inv_mass[size_t(j)]);
         }
+        fyb.swap(fyt);
       }
+      fzb.swap(fzt);
       slab[size_t(k)] = m;
     }
   });
