@@ -146,8 +146,9 @@ void check_domain(const GridShape& s, const AdvectDomain& d) {
 
 void check_velocity(const FaceVelocity& vel, const GridShape& g, double dt) {
   const GridShape& s = vel.shape;
-  WG_CHECK_MSG(s.nx == g.nx && s.ny == g.ny && s.nz == g.nz, "advect: velocity grid {}x{}x{} against the domain's {}x{}x{}", s.nx,
-               s.ny, s.nz, g.nx, g.ny, g.nz);
+  WG_CHECK_MSG(s.nx == g.nx && s.ny == g.ny && s.nz == g.nz && s.dx == g.dx,
+               "advect: velocity grid {}x{}x{} of {} m against the domain's {}x{}x{} of {} m", s.nx, s.ny, s.nz, s.dx, g.nx, g.ny, g.nz,
+               g.dx);
   WG_CHECK_MSG(vel.u.size() == size_t(s.nx + 1) * size_t(s.ny) * size_t(s.nz) &&
                    vel.v.size() == size_t(s.nx) * size_t(s.ny + 1) * size_t(s.nz) &&
                    vel.w.size() == size_t(s.nx) * size_t(s.ny) * size_t(s.nz + 1),
@@ -515,6 +516,7 @@ AdvectGeometry::AdvectGeometry(const GridShape& shape, const AdvectDomain& domai
 const GridShape& AdvectGeometry::shape() const { return m->s; }
 
 double max_courant(const FaceVelocity& vel, const AdvectGeometry& geometry, double dt) {
+  WG_CHECK_MSG(geometry.m != nullptr, "advect: a moved-from geometry");
   const Geometry& g = *geometry.m;
   check_velocity(vel, g.s, dt);
   const GridShape& s = g.s;
@@ -571,6 +573,7 @@ struct AdvectStep::Impl {
 
 AdvectStep::AdvectStep(const AdvectGeometry& geometry, int slots) : m(std::make_unique<Impl>()) {
   WG_CHECK_MSG(slots >= 1, "advect: {} slots", slots);
+  WG_CHECK_MSG(geometry.m != nullptr, "advect: a moved-from geometry");
   m->geometry = geometry.m;
   m->st.g = m->geometry.get();
   m->slots.resize(size_t(slots));

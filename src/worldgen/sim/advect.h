@@ -74,9 +74,10 @@ inline constexpr double kAdvectCourantLimit = 0.5;
 /// @brief What the mass fluxes need of a domain besides the velocity — which faces are open to
 /// flux (not touching a solid cell or a wall) and which of each face's outer cells are there —
 /// made once (in parallel, 2 bytes per face) and shared by the steps in that domain
-/// (`max_courant` and `AdvectStep` below), which then only multiply velocities. Keeps the
-/// domain's solid mask by pointer (it must outlive the geometry) and a copy of its densities.
-/// Copies share one geometry.
+/// (`max_courant` and `AdvectStep` below), which then only multiply velocities. Keeps a copy
+/// of the domain's densities and its solid mask by pointer: the mask must outlive the geometry
+/// and every step made over it, and must not change (its faces' flags would go stale). Copies
+/// share one geometry.
 class AdvectGeometry {
  public:
   AdvectGeometry(const GridShape& shape, const AdvectDomain& domain);
@@ -155,8 +156,8 @@ std::vector<double> advect_ssp(std::span<const AdvectField> fields, const FaceVe
 /// the fields can be shared out between threads as they come free, each field's bytes the
 /// same whichever thread moves it. `run` returns the field's boundary mass.
 /// A step kept from one call to the next (the second constructor, then `set` each step) keeps
-/// its flux arrays and stage buffers, so a model's steps allocate nothing; `set` must not run
-/// beside `run`.
+/// its flux arrays and stage buffers, so a model's steps allocate no whole-grid arrays; `set`
+/// must not run beside `run`.
 class AdvectStep {
  public:
   AdvectStep(const FaceVelocity& vel, const AdvectDomain& domain, double dt, int stages, int slots = 1);

@@ -516,19 +516,21 @@ TEST(Advect, AStepKeptBetweenStepsGivesTheSameBytes) {
     for (int j = 8; j < 11; ++j)
       for (int i = 10; i < 13; ++i) solid.solid[kBox.index(i, j, k)] = 1;
   AdvectDomain d{&b, &solid};
-  d.x = Lateral::Open;
+  d.x = d.z = Lateral::Open;
   const FaceVelocity base = solenoidal_velocity(kBox, b, 22);
   const AdvectGeometry geometry(kBox, d);
   EXPECT_EQ(geometry.shape().nx, kBox.nx);
   AdvectStep kept(geometry, 2);
   const ScalarField start = random_field(kBox, 40, 0.0, 1.0);
   ScalarField mine = start, theirs = start;
-  const InflowValue in = [](Side side, int j) { return side == Side::XMin ? 0.01 * j : 0.0; };
+  const InflowValue in = [](Side side, int j) { return side == Side::XMin ? 0.01 * j : side == Side::ZMin ? 0.3 : 0.0; };
   const double dt = 3.0;
   const double unit = max_courant(base, d, dt);
   EXPECT_THROW(kept.run({&mine, in}), std::exception);  // no velocity set yet
+  // slot by slot: 0 takes 2, 3 and 5 stages (its q2 made after its first step), 1 takes 4,
+  // none (dt = 0) and 2
   int slot = 0;
-  for (double courant : {1.3, 0.2, 0.9, 0.0, 1.6, 0.4}) {
+  for (double courant : {0.4, 1.3, 0.9, 0.0, 1.6, 0.2}) {
     FaceVelocity v = base;
     scale(v, courant / unit);
     const double c = max_courant(v, geometry, dt);
@@ -543,9 +545,13 @@ TEST(Advect, AStepKeptBetweenStepsGivesTheSameBytes) {
     slot = 1 - slot;
   }
   EXPECT_NE(std::memcmp(mine.v.data(), start.v.data(), mine.v.size() * sizeof(double)), 0);  // it moved
-  const FaceVelocity other(shape_of(8, 8, 8, 50.0));
-  EXPECT_THROW(kept.set(other, dt, 2), std::exception);  // another grid's wind
-  EXPECT_THROW(max_courant(other, geometry, dt), std::exception);
+  const FaceVelocity other(shape_of(8, 8, 8, 50.0)), coarser(shape_of(kBox.nx, kBox.ny, kBox.nz, 2.0 * kBox.dx));
+  for (const FaceVelocity* w : {&other, &coarser}) {  // another grid's wind
+    EXPECT_THROW(kept.set(*w, dt, 2), std::exception);
+    EXPECT_THROW(max_courant(*w, geometry, dt), std::exception);
+  }
+  EXPECT_THROW(kept.set(base, dt, 1), std::exception);
+  EXPECT_THROW(kept.set(base, -1.0, 2), std::exception);
 }
 
 TEST(Advect, FirstInflowStepCarriesTheClosedFormMass) {
