@@ -5,6 +5,7 @@ that meet do, the same files come out of 1 and 2 threads and of a run stopped an
 and bad keys exit 2 naming them."""
 import json
 import math
+import os
 import pathlib
 import signal
 import struct
@@ -164,6 +165,58 @@ def test_frames_hold_the_promised_grids(orographic):
     assert fluid.sum() < T.size, "the ridge's cells are solid (no air)"
 
 
+def test_frame_logs_state_the_energy_the_wind_and_the_courant_number(orographic):
+    out, doc, _, _ = orographic
+    sim = doc["simulation"]
+    cell, shape = sim["cell_size"], (240, 20, 4)
+    logs = [json.loads(f.read_text()) for f in sorted(out.glob("frame_*.json"))]
+    last = logs[-1]
+    # energy_J is Σ (c_p T + L_v q_v + g y) ρ₀ V over the air's cells, y above the floor: made
+    # here from the frame's own temperature and vapour and ρ₀ of SPEC §7a's base state, built
+    # by quadrature from its equations: the background's θ̄(y) = T (p₀ / p)^κ, T = T_s − Γ y,
+    # p = p_s (T / T_s)^(g / (R_d Γ)); then dπ/dy = −g / (c_p θ̄) from π_s = (p_s / p₀)^κ,
+    # p = p₀ π^(1/κ), ρ₀ = p / (R_d θ̄ π). (κ = 0.2875 is not R_d / c_p = 0.2861: the closed form
+    # p / (R_d T) alone is 0.2 % off.) The model integrates π over its 500 m rows, 4e-5 from
+    # the quadrature; leaving out the latent term moves the sum by 2.4 %, the height term by 14 %.
+    T = dense(out / "frame_0024.vdb", "temperature", shape).astype(np.float64)
+    qv = dense(out / "frame_0024.vdb", "q_v", shape).astype(np.float64)
+    Rd, cp, Lv, g, kappa, p0 = 287.0, 1003.0, 2.5e6, 9.81, 0.2875, 100000.0
+    Ts, lapse, ps = sim["temperature"], sim["lapse_rate"] * 1e-3, sim.get("surface_pressure", 100000.0)
+
+    def theta_bar(y):
+        Tb = Ts - lapse * y
+        return Tb * (ps * (Tb / Ts) ** (g / (Rd * lapse)) / p0) ** -kappa
+
+    fine = np.linspace(0.0, shape[1] * cell, 200001)
+    inv = 1.0 / theta_bar(fine)
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(fine))])
+    y = (np.arange(shape[1]) + 0.5) * cell
+    pi = (ps / p0) ** kappa - g / cp * np.interp(y, fine, integral)
+    rho = p0 * pi ** (1.0 / kappa) / (Rd * theta_bar(y) * pi)
+    fluid = T > 0
+    e = ((cp * T + Lv * qv + g * y[None, :, None]) * rho[None, :, None] * cell ** 3)[fluid].sum()
+    assert e == pytest.approx(last["energy_J"], rel=1e-4), (e, last["energy_J"])
+    # max_wind is the fastest face of the frame's steps: at least the 12 m/s blowing in, and at
+    # least every component of the frame's cell-centred wind (each a mean of two faces)
+    vel = vdb.read(str(out / "frame_0024.vdb"), "velocity")
+    v = np.zeros(shape + (3,), np.float32)
+    vel.copyToArray(v, ijk=(0, 0, 0))
+    assert np.abs(v).max() <= last["max_wind"] * (1 + 1e-6)
+    dt = last["dt"]
+    for f in range(1, len(logs) - 1):
+        a, b = logs[f], logs[f + 1]
+        assert 12.0 <= a["max_wind"] < 60.0, a
+        # the Courant number is the most any cell sends out in a step over its mass, on the
+        # wind each step starts with (the last step's of the frame before): through its fastest
+        # face at least, through three faces at most (what goes out came in); ρ₀ of a cell and
+        # its faces differ by under 5 % at 500 m cells
+        fastest = a["max_wind"] * dt / cell
+        assert max(a["courant"], b["courant"]) >= 0.95 * fastest
+        assert b["courant"] <= 3.0 * 1.05 * max(a["max_wind"], b["max_wind"]) * dt / cell
+        it = b["solver_iterations"]
+        assert 1 <= it["mean"] <= it["max"] and it["unconverged_steps"] == 0, b
+
+
 def test_precipitation_png_is_16_bit(orographic):
     out, _, _, _ = orographic
     data = (out / "precipitation.png").read_bytes()
@@ -212,7 +265,12 @@ def two_masses(tmp_path, name, **kw):
 def test_masses_that_never_meet_make_no_cloud(tmp_path):
     # a moist, cool mass and a dry, warmer one with the same virtual temperature (so that neither
     # runs under the other), 6 km of still air between them of that virtual temperature too:
-    # T_v = T (1 + 0.61 q_v) = 284.35 K for 283.15 K at 90 %, 283.90 K at 30 %, 283.53 K at 60 %
+    # T_v = T (1 + 0.61 q_v) = 284.35 K for 283.15 K at 90 %, 283.90 K at 30 %, 283.53 K at 60 %.
+    # Masses of one virtual temperature could not make cloud had they met (the moist one would
+    # mix with drier air), so this is the scene file's side: they stay apart and nothing
+    # condenses. The contrast, the same two masses making cloud when side by side and none when
+    # apart, is the model's test TwoMassesMakeCloudOnlyWhereTheyMeet (no gravity there, so that
+    # nothing is lifted).
     f = two_masses(tmp_path, "apart", bg_t=283.53, bg_rh=0.6, west_min=1000.0, west_max=5000.0, west_t=283.15, west_rh=0.9,
                    east_min=11000.0, east_max=15000.0, east_t=283.90, east_rh=0.3)
     assert f["q_c"].max() == 0.0
@@ -299,6 +357,30 @@ def test_render_writes_a_numbered_image_sequence(tmp_path):
     for f in range(3):
         data = (tmp_path / "out" / f"frame_{f:04d}.png").read_bytes()
         assert struct.unpack(">II", data[16:24]) == (48, 27)
+
+
+def test_render_shows_the_rain(tmp_path):
+    """The display drops are spheres in --render: the same run without them (max_rain_drops = 0)
+    renders the same frames where no drop is, and other pixels where the rain falls."""
+    import OpenImageIO as oiio
+    images = {}
+    for drops in (0, 100000):
+        scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml",
+                           lambda d, drops=drops: (SMALL["edit"](d), d["simulation"].update(max_rain_drops=drops, drop_radius=120.0),
+                                                   d["render"].update(spp=1, max_depth=4)), name=f"drops{drops}.toml")
+        out = tmp_path / f"drops{drops}"
+        run("simulate", scene, "--out", out, "--render", "--width", 96, "--height", 54, check=True)
+        images[drops] = [oiio.ImageBuf(str(out / f"frame_{f:04d}.png")).get_pixels(oiio.FLOAT) for f in range(4)]
+        if drops:
+            _, xyz = read_ply_points(out / "rain_0003.ply")
+            assert len(xyz) > 100, "it rains by the last frame"
+            assert not (out / "rain_0000.ply").exists() or len(read_ply_points(out / "rain_0000.ply")[1]) == 0
+        # the drops are for display: the frames' volumes are the same bytes
+    assert (tmp_path / "drops0" / "frame_0003.vdb").read_bytes() == (tmp_path / "drops100000" / "frame_0003.vdb").read_bytes()
+    assert np.array_equal(images[0][0], images[100000][0]), "no rain in frame 0"
+    changed = np.abs(images[0][3] - images[100000][3]).max(axis=2) > 1e-3
+    print(f"[rain render] frame 3: {changed.sum()} of {changed.size} pixels differ with the drops drawn")
+    assert changed.sum() >= 5, f"{changed.sum()} pixels show rain"
 
 
 def test_front_over_the_dem_writes_a_georeferenced_map(tmp_path):
@@ -389,6 +471,51 @@ def test_bad_options_exit_2(tmp_path):
     assert proc.returncode == 2 and "excludes" in proc.stderr
     proc = run("simulate", ROOT / "scenes" / "cumulus_study.toml", "--out", tmp_path / "o")
     assert proc.returncode == 2 and "simulation" in proc.stderr
+
+
+def coarse_orographic(d, duration=300.0):
+    d["simulation"].update(cell_size=1000.0, duration=duration)
+
+
+@pytest.mark.parametrize("option,frames", [(("--frames", 2), 2), (("--duration", 900), 3), (("--duration", 650), 3)])
+def test_frames_and_duration_set_how_far_the_run_goes(tmp_path, option, frames):
+    """--frames N reaches frame N; --duration S the frames that cover S seconds (a frame every
+    output_interval, 300 s here); either overrides simulation.duration (300 s: one frame)."""
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml", coarse_orographic)
+    out = tmp_path / "o"
+    run("simulate", scene, "--out", out, *option, check=True)
+    assert sorted(p.name for p in out.glob("frame_*.json")) == [f"frame_{f:04d}.json" for f in range(frames + 1)]
+    assert json.loads((out / f"frame_{frames:04d}.json").read_text())["time"] == pytest.approx(300.0 * frames)
+
+
+def test_progress_is_a_bar_on_a_terminal_and_lines_in_a_log(tmp_path):
+    import pty
+    scene = scene_file(tmp_path, ROOT / "scenes" / "orographic.toml", lambda d: coarse_orographic(d, 1200.0))
+    # to a pipe: a line a quarter
+    lines = run("simulate", scene, "--out", tmp_path / "log", check=True).stderr.splitlines()
+    quarters = [line for line in lines if line.startswith("simulate ")]
+    # (a frame's log line ends the bar's line: the quarter it was at is said again after it)
+    assert list(dict.fromkeys(quarters)) == [f"simulate {q}%" for q in (0, 25, 50, 75, 100)], lines
+    # to a terminal: one line redrawn with carriage returns, ending full
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([str(WORLDGEN), "simulate", str(scene), "--out", str(tmp_path / "tty")], stdout=subprocess.DEVNULL,
+                            stderr=slave)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:  # the terminal closed
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    assert proc.wait(timeout=120) == 0
+    text = b"".join(chunks).decode()
+    assert "\r" in text and "simulate" in text
+    assert "[" + "#" * 30 + "] 100%" in text, text[-400:]
+    assert "simulate 25%" not in text
 
 
 def test_up_axis_z_turns_frames_and_rain(tmp_path):

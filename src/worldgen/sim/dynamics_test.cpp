@@ -162,6 +162,16 @@ TEST(Dynamics, BuoyancyFromWarmthAndFromLoading) {
   FaceVelocity w(s);
   add_buoyancy(w, c, solid, std::vector<double>(4, 300.0), 1.0, k);
   EXPECT_NEAR(w.v[w.iv(0, 3, 0)], -0.5 * k.g * 0.001, 1e-12);
+  // and rain weighs as cloud water does, the two added: B = −g · (q_c + q_r)
+  MoistState r(s);
+  std::fill(r.theta.v.begin(), r.theta.v.end(), 300.0);
+  r.qr.v[2] = 0.002;
+  r.qc.v[1] = 0.0005, r.qr.v[1] = 0.0015;
+  FaceVelocity x(s);
+  add_buoyancy(x, r, solid, std::vector<double>(4, 300.0), 1.0, k);
+  EXPECT_NEAR(x.v[x.iv(0, 3, 0)], -0.5 * k.g * 0.002, 1e-12);
+  EXPECT_NEAR(x.v[x.iv(0, 1, 0)], -0.5 * k.g * 0.002, 1e-12);
+  EXPECT_NEAR(x.v[x.iv(0, 2, 0)], -0.5 * k.g * (0.002 + 0.002), 1e-12);
 }
 
 TEST(Dynamics, BuoyancyActsOnTheDisplacedTheta) {

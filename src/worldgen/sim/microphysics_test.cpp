@@ -232,11 +232,34 @@ TEST(Microphysics, UnsaturatedAirMakesNoCloudAndRainFallsOut) {
   r.qr.v[20] = 0.002;
   const double w_rain = b.rho_cell[20] * 0.002 * g.cell_volume();
   std::vector<double> p2(1, 0.0);
-  MicrophysicsStats st{};
-  for (int step = 0; step < 200; ++step) st = microphysics_step(r, solid, b, 10.0, p2);
+  for (int step = 0; step < 200; ++step) microphysics_step(r, solid, b, 10.0, p2);
   // 2 km at ≥ 3 m/s: well within 2000 s; what is left aloft is the upwind tail only
   EXPECT_NEAR(p2[0], w_rain, 1e-3 * w_rain);
-  EXPECT_GE(st.sediment_substeps, 1);
+}
+
+TEST(Microphysics, SedimentationSubCyclesToItsCourantLimit) {
+  // SPEC §7a: 5 g/m³ of rain at the surface falls at 6.88 m/s, and the sub-steps keep
+  // v_t·Δt ≤ 0.8·Δy: with 100 m cells a 60 s step needs ⌈6.88·60 / 80⌉ = 6 sub-steps (five
+  // would move it 82.6 m), a 10 s step one (68.8 m)
+  const GridShape g = shape(1, 30, 1, 100.0);
+  const SolidMask solid(g);
+  const BaseState b = base_state(g);
+  const auto substeps = [&](double dt, double rain_g_m3) {
+    MoistState s(g);
+    for (int j = 0; j < g.ny; ++j) {
+      s.theta.v[size_t(j)] = 300.0;
+      // saturated: nothing evaporates or condenses before the rain falls
+      s.qv.v[size_t(j)] = saturation_mixing_ratio(300.0 * b.exner_cell[size_t(j)], b.p_cell[size_t(j)]);
+    }
+    s.qr.v[0] = rain_g_m3 * 1e-3 / b.rho_cell[0];
+    std::vector<double> precip(1, 0.0);
+    return microphysics_step(s, solid, b, dt, precip).sediment_substeps;
+  };
+  EXPECT_EQ(substeps(60.0, 5.0), 6);
+  EXPECT_EQ(substeps(10.0, 5.0), 1);
+  EXPECT_EQ(substeps(120.0, 5.0), 11);  // 825.6 m: ten sub-steps would move it 82.6 m
+  // 0.1 g/m³ falls at 4.03 m/s: ⌈4.03·60 / 80⌉ = 4 (three: 80.6 m)
+  EXPECT_EQ(substeps(60.0, 0.1), 4);
 }
 
 // ---- the cell's processes over a long step (decision 68) -----------------------------------

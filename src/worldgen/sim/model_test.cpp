@@ -1,8 +1,7 @@
 // The whole model step (SPEC.md §7a) on the literature's set-ups: Robert (1993)'s dry warm
 // bubble (1 × 1 km, θ = 300 K, θ' = 0.25 (1 + cos(π r / 250)) K within 250 m of a centre
-// 350 m up; here 20 m cells, not Robert's 10 m, to keep the suite fast) rises and stays
-// mirror-symmetric; a moist run conserves its water
-// to round-off every step; two masses that never meet make no cloud.
+// 350 m up, 10 m cells, 600 s) rises and stays mirror-symmetric; a moist run conserves its water
+// to round-off every step; two masses make cloud where they meet and none where they do not.
 #include <worldgen/sim/model.h>
 
 #include <worldgen/sim/dynamics.h>
@@ -22,7 +21,7 @@ namespace {
 
 TEST(Model, RobertDryBubbleRisesAndStaysSymmetric) {
   ModelSetup set;
-  set.shape = {50, 50, 1, 20.0, Vec3d(0.0)};
+  set.shape = {100, 100, 1, 10.0, Vec3d(0.0)};
   set.lateral = Lateral::Periodic;
   // solved to round-off: a residual divergence of 1e-6 m/s is not mirror-symmetric, and the
   // shear at the bubble's edges grows it to a tenth of the perturbation in 600 s
@@ -48,7 +47,7 @@ TEST(Model, RobertDryBubbleRisesAndStaysSymmetric) {
   };
   const double y0 = centroid();
   StepStats st;
-  for (int step = 0; step < 150; ++step) st = m.step(4.0);  // 600 s
+  for (int step = 0; step < 300; ++step) st = m.step(2.0);  // 600 s
   const double y1 = centroid();
   EXPECT_NEAR(y0, 350.0, 5.0);
   EXPECT_GT(y1 - y0, 150.0) << "the bubble rises (centroid " << y0 << " → " << y1 << " m)";
@@ -61,8 +60,8 @@ TEST(Model, RobertDryBubbleRisesAndStaysSymmetric) {
       peak = std::max(peak, std::fabs(m.moist.theta.at(i, j, 0) - 300.0));
     }
   EXPECT_LT(asym, 1e-3 * peak) << "asymmetry " << asym << " K of " << peak << " K";
-  RecordProperty("centroid_rise_m", std::to_string(y1 - y0));
-  RecordProperty("max_wind", std::to_string(st.max_wind));
+  std::printf("[ Robert bubble ] 600 s: centroid %.0f → %.0f m, max wind %.2f m/s, asymmetry %.1e K of %.3f K\n", y0, y1, st.max_wind, asym,
+              peak);
 }
 
 TEST(Model, MoistBubbleConservesWaterEveryStep) {
@@ -89,7 +88,7 @@ TEST(Model, MoistBubbleConservesWaterEveryStep) {
   EXPECT_GT(condensed, 0.0);
 }
 
-TEST(Model, MassesThatNeverMeetMakeNoCloud) {
+TEST(Model, MassesOfOneTemperatureBelowSaturationMakeNoCloudWhereTheyMeet) {
   // a moist mass and a dry one side by side in stable air (θ rising 4 K/km), both well
   // below saturation: the density current where they meet mixes them, but a mixture of
   // unsaturated air of one temperature stays unsaturated, and no cloud forms
@@ -119,6 +118,66 @@ TEST(Model, MassesThatNeverMeetMakeNoCloud) {
   for (size_t c = 0; c < s.cells(); ++c) worst = std::max(worst, std::fabs(m.tracers[0].v[c] + m.tracers[1].v[c] - 1.0));
   std::printf("[ tracers ] 60 steps at the default divergence bound: max |sum - 1| = %.2e\n", worst);
   EXPECT_LT(worst, 60 * 5.0 * set.pressure_tolerance / s.dx);
+}
+
+TEST(Model, TwoMassesMakeCloudOnlyWhereTheyMeet) {
+  // The paper's mechanism alone: two masses at 90 % relative humidity, 280 and 300 K, in dry
+  // air of 290 K (30 %), carried by a uniform 5 m/s wind over a periodic domain without
+  // gravity (no buoyancy, no lifting: p is 1000 hPa everywhere, so T = θ). Mixed in equal
+  // parts they hold 0.9 (q_vs(280) + q_vs(300)) / 2 = 0.012809 of vapour at 290 K, where
+  // q_vs = 0.012072 (SPEC §7a's formula): 106 %. Each mixed with the dry air stays below
+  // saturation (the mixing lines run below the convex saturation curve). Placed apart, with
+  // dry air between them, they never meet and make no cloud; placed side by side, the same
+  // masses meet and make cloud where both tracers are.
+  const auto qvs = [](double T) { return 3.8e-3 * std::exp(17.27 * (T - 273.0) / (T - 36.0)); };
+  EXPECT_NEAR(0.9 * (qvs(280.0) + qvs(300.0)) / 2.0 / qvs(290.0), 1.061, 0.001);
+  struct Result {
+    double qc_max, overlap_max, qc_where_met;
+  };
+  const auto run = [&](int a0, int b0) {
+    ModelSetup set;
+    set.shape = {60, 4, 1, 100.0, Vec3d(0.0)};
+    set.constants.g = 0.0;
+    set.theta_bar = [](double) { return 290.0; };
+    set.tracers = 2;
+    set.rain = false;
+    Model m(set);
+    const GridShape& s = m.shape();
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        const bool a = i >= a0 && i < a0 + 15, b = i >= b0 && i < b0 + 15;
+        const double T = a ? 280.0 : b ? 300.0 : 290.0;
+        m.moist.theta.at(i, j, 0) = T;
+        m.moist.qv.at(i, j, 0) = (a || b ? 0.9 : 0.3) * qvs(T);
+        if (a) m.tracers[0].at(i, j, 0) = 1.0;
+        if (b) m.tracers[1].at(i, j, 0) = 1.0;
+      }
+    for (double& u : m.wind.u) u = 5.0;
+    m.start();
+    EXPECT_NEAR(m.base().p_cell[size_t(s.ny - 1)], 100000.0, 1e-6);
+    Result r{0, 0, 0};
+    for (int step = 0; step < 60; ++step) {  // 600 s: 3 km, half the domain
+      m.step(10.0);
+      for (size_t c = 0; c < s.cells(); ++c) {
+        const double both = m.tracers[0].v[c] * m.tracers[1].v[c];
+        r.qc_max = std::max(r.qc_max, m.moist.qc.v[c]);
+        r.overlap_max = std::max(r.overlap_max, both);
+        if (both > 0.05) r.qc_where_met = std::max(r.qc_where_met, m.moist.qc.v[c]);
+      }
+    }
+    return r;
+  };
+  const Result apart = run(5, 35), met = run(15, 30);
+  std::printf("[ masses ] apart: max q_c %.2e, max tracer product %.2e; side by side: max q_c %.2e (%.2e where both are)\n",
+              apart.qc_max, apart.overlap_max, met.qc_max, met.qc_where_met);
+  EXPECT_EQ(apart.qc_max, 0.0);
+  EXPECT_LT(apart.overlap_max, 1e-6) << "the masses stayed apart";
+  EXPECT_GT(met.overlap_max, 0.2) << "the masses met";
+  // along the mixing line the adjusted condensate is largest, 0.000273, at 41 % of the warm
+  // mass (SPEC's q_vs, Newton to convergence, outside this code; 0.000250 at half and half):
+  // a monotone transport makes no mixture beyond the line, so the cloud is at most that
+  EXPECT_GT(met.qc_where_met, 0.5 * 2.728e-4);
+  EXPECT_LT(met.qc_where_met, 2.728e-4 * (1.0 + 1e-3));
 }
 
 }  // namespace
@@ -208,21 +267,34 @@ namespace wg::sim {
 namespace {
 
 // Bryan & Fritsch (2002)'s saturated bubble in this model's thermodynamics: a saturated,
-// moist-neutral atmosphere with 20 g/kg of total water (built by lifting a saturated parcel
-// from the surface, condensate kept), a +2 K cos² bubble of 2 km radius centred 2 km up in a
-// 20 × 10 km box (here 200 m cells, not their 100 m), reversible (no rain). It rises; its
-// water is conserved to round-off and its energy drift is measured.
+// moist-neutral atmosphere with r_t = 20 g/kg of total water and θ_e = 320 K at the ground
+// (built by lifting a saturated parcel from the surface, condensate kept), a +2 K cos² bubble
+// of 2 km radius centred 2 km up in a 20 × 10 km box of 100 m cells, reversible (no rain),
+// 1000 s. Their θ_e has c_pd + c_l r_t for c_p; this model's adjustment conserves
+// T + (L_v / c_p) q_v with one c_p, so its θ_e is θ exp(L_v q_v / (c_p T)). It rises; its
+// water is conserved to round-off and its energy drift is measured against the energy the
+// bubble added.
 TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
-  const GridShape s{100, 50, 1, 200.0, Vec3d(0.0)};
+  const GridShape s{200, 100, 1, 100.0, Vec3d(0.0)};
   const Constants k;
-  const double qt = 0.020, T0 = 295.0;
+  const double qt = 0.020;
+  const auto theta_e = [&](double T, double p) {
+    const double qvs = saturation_mixing_ratio(T, p);
+    return T * std::pow(k.p0 / p, k.kappa) * std::exp(k.Lv * qvs / (k.cp * T));
+  };
   // the moist adiabat on a base state, three passes (the base state depends on the θ it is built from)
   std::vector<double> theta(size_t(s.ny), 300.0), qv(size_t(s.ny)), qc(size_t(s.ny));
+  double T0 = 0.0;
   for (int pass = 0; pass < 3; ++pass) {
     std::vector<double> row;
     const std::vector<double> th = theta;
     const BaseState b = hydrostatic_base(
         s, [&](double y) { return th[size_t(std::clamp(int(y / s.dx), 0, s.ny - 1))]; }, 100000.0, k, row);
+    // the lowest cell's saturated T of θ_e = 320 K (θ_e grows with T: bisection)
+    double lo = 270.0, hi = 310.0;
+    for (int it = 0; it < 60; ++it) (theta_e(0.5 * (lo + hi), b.p_cell[0]) < 320.0 ? lo : hi) = 0.5 * (lo + hi);
+    T0 = 0.5 * (lo + hi);
+    ASSERT_LT(saturation_mixing_ratio(T0, b.p_cell[0]), qt) << "saturated with cloud water at the ground";
     Adjusted a = saturation_adjustment(T0, qt, 0.0, b.p_cell[0], k);
     for (int j = 0; j < s.ny; ++j) {
       if (j > 0) {
@@ -239,26 +311,27 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
   set.rain = false;
   set.theta_bar = [theta, dx = s.dx, ny = s.ny](double y) { return theta[size_t(std::clamp(int(y / dx), 0, ny - 1))]; };
   struct Run {
-    double y0, y1, worst, w_max, drift;
+    double y0, y1, worst, w_max, drift, added;
   };
   // the bubble over 1000 s in steps of dt
   const auto run = [&](double dt) {
     Model m(set);
-    for (int j = 0; j < s.ny; ++j)
-      for (int i = 0; i < s.nx; ++i) {
-        const double x = (i + 0.5) * s.dx - 10000.0, y = (j + 0.5) * s.dx - 2000.0, r = std::hypot(x, y) / 2000.0;
-        double th = theta[size_t(j)], v = qv[size_t(j)], c = qc[size_t(j)];
-        if (r < 1.0) {
-          // warmer by 2 cos²(πr/2) K at the same total water, then back to saturation
-          th += 2.0 * std::pow(std::cos(0.5 * M_PI * r), 2.0);
-          const Adjusted a = saturation_adjustment(th * m.base().exner_cell[size_t(j)], v, c, m.base().p_cell[size_t(j)], k);
-          th = a.T / m.base().exner_cell[size_t(j)], v = a.qv, c = a.qc;
+    const auto fill = [&](bool bubble) {
+      for (int j = 0; j < s.ny; ++j)
+        for (int i = 0; i < s.nx; ++i) {
+          const double x = (i + 0.5) * s.dx - 10000.0, y = (j + 0.5) * s.dx - 2000.0, r = std::hypot(x, y) / 2000.0;
+          double th = theta[size_t(j)], v = qv[size_t(j)], c = qc[size_t(j)];
+          if (bubble && r < 1.0) {
+            // warmer by 2 cos²(πr/2) K at the same total water, then back to saturation
+            th += 2.0 * std::pow(std::cos(0.5 * M_PI * r), 2.0);
+            const Adjusted a = saturation_adjustment(th * m.base().exner_cell[size_t(j)], v, c, m.base().p_cell[size_t(j)], k);
+            th = a.T / m.base().exner_cell[size_t(j)], v = a.qv, c = a.qc;
+          }
+          m.moist.theta.at(i, j, 0) = th;
+          m.moist.qv.at(i, j, 0) = v;
+          m.moist.qc.at(i, j, 0) = c;
         }
-        m.moist.theta.at(i, j, 0) = th;
-        m.moist.qv.at(i, j, 0) = v;
-        m.moist.qc.at(i, j, 0) = c;
-      }
-    m.start();
+    };
     const auto energy = [&] {
       double e = 0;
       for (int j = 0; j < s.ny; ++j)
@@ -280,6 +353,10 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
         }
       return wy / w;
     };
+    fill(false);
+    const double e_still = energy();
+    fill(true);
+    m.start();
     const double e0 = energy(), y0 = centroid();
     double worst = 0, w_max = 0;
     for (int step = 0; step < int(std::lround(1000.0 / dt)); ++step) {
@@ -287,21 +364,26 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
       worst = std::max(worst, m.water_drift());
       w_max = std::max(w_max, st.max_wind);
     }
-    return Run{y0, centroid(), worst, w_max, (energy() - e0) / e0};
+    return Run{y0, centroid(), worst, w_max, (energy() - e0) / e0, (e0 - e_still) / e0};
   };
-  const Run r = run(4.0);
+  const Run r = run(2.0);
   const double y0 = r.y0, y1 = r.y1, worst = r.worst, w_max = r.w_max, drift = r.drift;
+  std::printf("[ saturated bubble ] θ_e 320 K at %.2f K; 1000 s: centroid %.0f → %.0f m, max wind %.1f m/s, water drift %.1e, "
+              "energy drift %.2e of the whole (the bubble added %.2e)\n",
+              T0, y0, y1, w_max, worst, drift, r.added);
   EXPECT_LT(worst, 1e-12);
   EXPECT_GT(y1 - y0, 1000.0) << "centroid " << y0 << " → " << y1 << " m";
-  EXPECT_LT(std::fabs(drift), 1e-3) << "energy drift " << drift;
-  std::printf("[ saturated bubble ] 1000 s: centroid %.0f → %.0f m, max wind %.1f m/s, water drift %.1e, energy drift %.2e\n", y0, y1,
-              w_max, worst, drift);
+  // the drift against what the bubble brought: losing its warmth, or doubling it, fails
+  ASSERT_GT(r.added, 0.0);
+  EXPECT_LT(std::fabs(drift), 0.05 * r.added) << "energy drift " << drift << " of the whole, the bubble's " << r.added;
   // The step's buoyancy acts on the air its vertical motion brings, saturated air condensing
   // as it rises (decision 69): in this moist-neutral atmosphere the rise then hardly depends on
-  // the step (1 s: 2744 m, 4 s: 2758, 10 s: 2791). Displacing only θ, as a dry parcel, braked
-  // the updraft by the dry stability a step: 2660, 2442 and 2081 m, 15 % apart from 4 to 10 s.
-  const Run longer = run(10.0);
-  EXPECT_NEAR((longer.y1 - longer.y0) / (y1 - y0), 1.0, 0.03) << "rise at Δt 10 s " << longer.y1 - longer.y0 << " m, at 4 s " << y1 - y0;
+  // the step (1 s: 2945 m, 2 s: 2952, 5 s: 2974; at 10 s, a Courant number near 0.9, 3088).
+  // Displacing only θ, as a dry parcel, braked the updraft by the dry stability a step, in
+  // proportion to Δt (in the earlier set-up of 200 m cells: 2660, 2442 and 2081 m at 1, 4 and
+  // 10 s, 15 % apart from 4 to 10 s).
+  const Run longer = run(5.0);
+  EXPECT_NEAR((longer.y1 - longer.y0) / (y1 - y0), 1.0, 0.03) << "rise at Δt 5 s " << longer.y1 - longer.y0 << " m, at 2 s " << y1 - y0;
 }
 
 
