@@ -7,6 +7,8 @@ import json
 import math
 import os
 import pathlib
+import re
+import select
 import signal
 import struct
 import subprocess
@@ -202,7 +204,6 @@ def test_frame_logs_state_the_energy_the_wind_and_the_courant_number(orographic)
     v = np.zeros(shape + (3,), np.float32)
     vel.copyToArray(v, ijk=(0, 0, 0))
     assert np.abs(v).max() <= last["max_wind"] * (1 + 1e-6)
-    dt = last["dt"]
     for f in range(1, len(logs) - 1):
         a, b = logs[f], logs[f + 1]
         assert 12.0 <= a["max_wind"] < 60.0, a
@@ -210,9 +211,9 @@ def test_frame_logs_state_the_energy_the_wind_and_the_courant_number(orographic)
         # wind each step starts with (the last step's of the frame before): through its fastest
         # face at least, through three faces at most (what goes out came in); ρ₀ of a cell and
         # its faces differ by under 5 % at 500 m cells
-        fastest = a["max_wind"] * dt / cell
+        fastest = a["max_wind"] * min(a["dt"], b["dt"]) / cell
         assert max(a["courant"], b["courant"]) >= 0.95 * fastest
-        assert b["courant"] <= 3.0 * 1.05 * max(a["max_wind"], b["max_wind"]) * dt / cell
+        assert b["courant"] <= 3.0 * 1.05 * max(a["max_wind"], b["max_wind"]) * b["dt"] / cell
         it = b["solver_iterations"]
         assert 1 <= it["mean"] <= it["max"] and it["unconverged_steps"] == 0, b
 
@@ -501,8 +502,12 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_in_a_log(tmp_path):
     proc = subprocess.Popen([str(WORLDGEN), "simulate", str(scene), "--out", str(tmp_path / "tty")], stdout=subprocess.DEVNULL,
                             stderr=slave)
     os.close(slave)
-    chunks = []
-    while True:
+    chunks, deadline = [], time.time() + 300
+    while time.time() < deadline:
+        if not select.select([master], [], [], 1.0)[0]:
+            if proc.poll() is not None:
+                break
+            continue
         try:
             data = os.read(master, 4096)
         except OSError:  # the terminal closed
@@ -511,9 +516,10 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_in_a_log(tmp_path):
             break
         chunks.append(data)
     os.close(master)
-    assert proc.wait(timeout=120) == 0
+    assert proc.wait(timeout=60) == 0
     text = b"".join(chunks).decode()
-    assert "\r" in text and "simulate" in text
+    # the terminal turns each newline into \r\n: a redraw is a \r that no \n follows
+    assert len(re.findall(r"\r(?!\n)simulate", text)) >= 3, text[-400:]
     assert "[" + "#" * 30 + "] 100%" in text, text[-400:]
     assert "simulate 25%" not in text
 

@@ -240,7 +240,7 @@ TEST(Microphysics, UnsaturatedAirMakesNoCloudAndRainFallsOut) {
 TEST(Microphysics, SedimentationSubCyclesToItsCourantLimit) {
   // SPEC §7a: 5 g/m³ of rain at the surface falls at 6.88 m/s, and the sub-steps keep
   // v_t·Δt ≤ 0.8·Δy: with 100 m cells a 60 s step needs ⌈6.88·60 / 80⌉ = 6 sub-steps (five
-  // would move it 82.6 m), a 10 s step one (68.8 m)
+  // would move it 82.5 m), a 10 s step one (68.8 m)
   const GridShape g = shape(1, 30, 1, 100.0);
   const SolidMask solid(g);
   const BaseState b = base_state(g);
@@ -257,8 +257,8 @@ TEST(Microphysics, SedimentationSubCyclesToItsCourantLimit) {
   };
   EXPECT_EQ(substeps(60.0, 5.0), 6);
   EXPECT_EQ(substeps(10.0, 5.0), 1);
-  EXPECT_EQ(substeps(120.0, 5.0), 11);  // 825.6 m: ten sub-steps would move it 82.6 m
-  // 0.1 g/m³ falls at 4.03 m/s: ⌈4.03·60 / 80⌉ = 4 (three: 80.6 m)
+  EXPECT_EQ(substeps(120.0, 5.0), 11);  // 825.1 m: ten sub-steps would move it 82.5 m
+  // 0.1 g/m³ falls at 4.03 m/s: ⌈4.03·60 / 80⌉ = 4 (three: 80.7 m)
   EXPECT_EQ(substeps(60.0, 0.1), 4);
 }
 

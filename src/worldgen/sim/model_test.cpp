@@ -124,7 +124,7 @@ TEST(Model, TwoMassesMakeCloudOnlyWhereTheyMeet) {
   // The paper's mechanism alone: two masses at 90 % relative humidity, 280 and 300 K, in dry
   // air of 290 K (30 %), carried by a uniform 5 m/s wind over a periodic domain without
   // gravity (no buoyancy, no lifting: p is 1000 hPa everywhere, so T = θ). Mixed in equal
-  // parts they hold 0.9 (q_vs(280) + q_vs(300)) / 2 = 0.012809 of vapour at 290 K, where
+  // parts they hold 0.9 (q_vs(280) + q_vs(300)) / 2 = 0.012808 of vapour at 290 K, where
   // q_vs = 0.012072 (SPEC §7a's formula): 106 %. Each mixed with the dry air stays below
   // saturation (the mixing lines run below the convex saturation curve). Placed apart, with
   // dry air between them, they never meet and make no cloud; placed side by side, the same
@@ -132,7 +132,7 @@ TEST(Model, TwoMassesMakeCloudOnlyWhereTheyMeet) {
   const auto qvs = [](double T) { return 3.8e-3 * std::exp(17.27 * (T - 273.0) / (T - 36.0)); };
   EXPECT_NEAR(0.9 * (qvs(280.0) + qvs(300.0)) / 2.0 / qvs(290.0), 1.061, 0.001);
   struct Result {
-    double qc_max, overlap_max, qc_where_met;
+    double qc_max, overlap_max, qc_where_met, qc_where_not;
   };
   const auto run = [&](int a0, int b0) {
     ModelSetup set;
@@ -155,7 +155,7 @@ TEST(Model, TwoMassesMakeCloudOnlyWhereTheyMeet) {
     for (double& u : m.wind.u) u = 5.0;
     m.start();
     EXPECT_NEAR(m.base().p_cell[size_t(s.ny - 1)], 100000.0, 1e-6);
-    Result r{0, 0, 0};
+    Result r{0, 0, 0, 0};
     for (int step = 0; step < 60; ++step) {  // 600 s: 3 km, half the domain
       m.step(10.0);
       for (size_t c = 0; c < s.cells(); ++c) {
@@ -163,19 +163,24 @@ TEST(Model, TwoMassesMakeCloudOnlyWhereTheyMeet) {
         r.qc_max = std::max(r.qc_max, m.moist.qc.v[c]);
         r.overlap_max = std::max(r.overlap_max, both);
         if (both > 0.05) r.qc_where_met = std::max(r.qc_where_met, m.moist.qc.v[c]);
+        if (both < 1e-3) r.qc_where_not = std::max(r.qc_where_not, m.moist.qc.v[c]);
       }
     }
     return r;
   };
   const Result apart = run(5, 35), met = run(15, 30);
-  std::printf("[ masses ] apart: max q_c %.2e, max tracer product %.2e; side by side: max q_c %.2e (%.2e where both are)\n",
-              apart.qc_max, apart.overlap_max, met.qc_max, met.qc_where_met);
+  std::printf("[ masses ] apart: max q_c %.2e, max tracer product %.2e; side by side: max q_c %.2e (%.2e where both are, %.2e "
+              "where their product is under 1e-3)\n",
+              apart.qc_max, apart.overlap_max, met.qc_max, met.qc_where_met, met.qc_where_not);
   EXPECT_EQ(apart.qc_max, 0.0);
   EXPECT_LT(apart.overlap_max, 1e-6) << "the masses stayed apart";
   EXPECT_GT(met.overlap_max, 0.2) << "the masses met";
+  EXPECT_EQ(met.qc_where_not, 0.0) << "cloud only where both masses are (their tracers' product over 1e-3)";
   // along the mixing line the adjusted condensate is largest, 0.000273, at 41 % of the warm
-  // mass (SPEC's q_vs, Newton to convergence, outside this code; 0.000250 at half and half):
-  // a monotone transport makes no mixture beyond the line, so the cloud is at most that
+  // mass (SPEC's q_vs, Newton to convergence, outside this code; 0.000250 at half and half).
+  // The transport limits θ, q_v and q_c each on its own, so once cloud has formed a cell's
+  // conserved pair (θ_l, q_t) may leave the line a little: the bound is a check on overshoot,
+  // not a law (measured 9 % under it)
   EXPECT_GT(met.qc_where_met, 0.5 * 2.728e-4);
   EXPECT_LT(met.qc_where_met, 2.728e-4 * (1.0 + 1e-3));
 }
@@ -268,7 +273,8 @@ namespace {
 
 // Bryan & Fritsch (2002)'s saturated bubble in this model's thermodynamics: a saturated,
 // moist-neutral atmosphere with r_t = 20 g/kg of total water and θ_e = 320 K at the ground
-// (built by lifting a saturated parcel from the surface, condensate kept), a +2 K cos² bubble
+// (289.21 K in the lowest cell, 50 m up, with 11.5 g/kg of vapour and 8.5 of cloud water;
+// built upward by lifting that saturated parcel, condensate kept), a +2 K cos² bubble
 // of 2 km radius centred 2 km up in a 20 × 10 km box of 100 m cells, reversible (no rain),
 // 1000 s. Their θ_e has c_pd + c_l r_t for c_p; this model's adjustment conserves
 // T + (L_v / c_p) q_v with one c_p, so its θ_e is θ exp(L_v q_v / (c_p T)). It rises; its
@@ -284,7 +290,7 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
   };
   // the moist adiabat on a base state, three passes (the base state depends on the θ it is built from)
   std::vector<double> theta(size_t(s.ny), 300.0), qv(size_t(s.ny)), qc(size_t(s.ny));
-  double T0 = 0.0;
+  double T0 = 0.0, exner0 = 0.0, p0 = 0.0;
   for (int pass = 0; pass < 3; ++pass) {
     std::vector<double> row;
     const std::vector<double> th = theta;
@@ -294,8 +300,10 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
     double lo = 270.0, hi = 310.0;
     for (int it = 0; it < 60; ++it) (theta_e(0.5 * (lo + hi), b.p_cell[0]) < 320.0 ? lo : hi) = 0.5 * (lo + hi);
     T0 = 0.5 * (lo + hi);
-    ASSERT_LT(saturation_mixing_ratio(T0, b.p_cell[0]), qt) << "saturated with cloud water at the ground";
-    Adjusted a = saturation_adjustment(T0, qt, 0.0, b.p_cell[0], k);
+    const double qvs0 = saturation_mixing_ratio(T0, b.p_cell[0]);
+    ASSERT_LT(qvs0, qt) << "saturated with cloud water at the ground";
+    exner0 = b.exner_cell[0], p0 = b.p_cell[0];
+    Adjusted a = saturation_adjustment(T0, qvs0, qt - qvs0, b.p_cell[0], k);  // saturated already: it stays
     for (int j = 0; j < s.ny; ++j) {
       if (j > 0) {
         const double th_prev = a.T / b.exner_cell[size_t(j - 1)];
@@ -305,6 +313,12 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
       qv[size_t(j)] = a.qv;
       qc[size_t(j)] = a.qc;
     }
+  }
+  {  // the built column's lowest cell: θ_e = 320 K, r_t = 0.020, saturated
+    const double T = theta[0] * exner0;
+    EXPECT_NEAR(theta[0] * std::exp(k.Lv * qv[0] / (k.cp * T)), 320.0, 1e-6);
+    EXPECT_NEAR(qv[0], saturation_mixing_ratio(T, p0), 1e-12);
+    EXPECT_NEAR(qv[0] + qc[0], qt, 1e-15);
   }
   ModelSetup set;
   set.shape = s;
@@ -378,7 +392,7 @@ TEST(Model, SaturatedBubbleRisesAndKeepsItsWaterAndEnergy) {
   EXPECT_LT(std::fabs(drift), 0.05 * r.added) << "energy drift " << drift << " of the whole, the bubble's " << r.added;
   // The step's buoyancy acts on the air its vertical motion brings, saturated air condensing
   // as it rises (decision 69): in this moist-neutral atmosphere the rise then hardly depends on
-  // the step (1 s: 2945 m, 2 s: 2952, 5 s: 2974; at 10 s, a Courant number near 0.9, 3088).
+  // the step (1 s: 3448 m, 2 s: 3467, 5 s: 3531; at 10 s, a Courant number near 1.1, 3639).
   // Displacing only θ, as a dry parcel, braked the updraft by the dry stability a step, in
   // proportion to Δt (in the earlier set-up of 200 m cells: 2660, 2442 and 2081 m at 1, 4 and
   // 10 s, 15 % apart from 4 to 10 s).
