@@ -41,7 +41,9 @@ void ProgressBar::finish_line() {
   std::lock_guard lock(m_mutex);
   if (m_open) std::fputc('\n', stderr);
   m_open = false;
-  m_stage.clear();
+  // a terminal's bar is drawn again below the lines printed between its updates; a log's
+  // quarters are not said twice
+  if (m_tty) m_stage.clear();
 }
 
 }  // namespace wg::cli

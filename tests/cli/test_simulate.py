@@ -495,8 +495,8 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_in_a_log(tmp_path):
     # to a pipe: a line a quarter
     lines = run("simulate", scene, "--out", tmp_path / "log", check=True).stderr.splitlines()
     quarters = [line for line in lines if line.startswith("simulate ")]
-    # (a frame's log line ends the bar's line: the quarter it was at is said again after it)
-    assert list(dict.fromkeys(quarters)) == [f"simulate {q}%" for q in (0, 25, 50, 75, 100)], lines
+    assert quarters == [f"simulate {q}%" for q in (0, 25, 50, 75, 100)], lines
+    assert sum(line.startswith("frame ") for line in lines) == 4, "the frames' lines between them"
     # to a terminal: one line redrawn with carriage returns, ending full
     master, slave = pty.openpty()
     proc = subprocess.Popen([str(WORLDGEN), "simulate", str(scene), "--out", str(tmp_path / "tty")], stdout=subprocess.DEVNULL,

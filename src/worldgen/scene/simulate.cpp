@@ -584,8 +584,9 @@ SimulateReport simulate(const Scene& scene, const SimulateOptions& opt) {
   const auto log = [&](const std::string& s) {
     if (opt.log) opt.log(s);
   };
-  log(fmt::format("weather model: {} × {} × {} cells of {} m ({} solid), {} air masses{}", rep.nx, rep.ny, rep.nz, rep.cell_size,
-                  rep.solid_cells, su.masses.size(), su.masses.empty() ? "" : " (" + mass_names(su.masses) + ")"));
+  log(fmt::format("weather model: {} × {} × {} cells of {} m ({} solid), {} air mass{}{}", rep.nx, rep.ny, rep.nz, rep.cell_size,
+                  rep.solid_cells, su.masses.size(), su.masses.size() == 1 ? "" : "es",
+                  su.masses.empty() ? "" : " (" + mass_names(su.masses) + ")"));
   rep.setup_seconds = since(t_start);
   RecycledFile state(state_path);
   const auto write_outputs = [&](FrameLog fl) {
