@@ -362,7 +362,7 @@ def test_render_writes_a_numbered_image_sequence(tmp_path):
 
 def test_render_shows_the_rain(tmp_path):
     """The display drops are spheres in --render: the same run without them (max_rain_drops = 0)
-    renders the same frames where no drop is, and other pixels where the rain falls."""
+    renders frame 0 (no rain yet) the same, and the rainy last frame differently."""
     import OpenImageIO as oiio
     images = {}
     for drops in (0, 100000):
@@ -376,7 +376,7 @@ def test_render_shows_the_rain(tmp_path):
             _, xyz = read_ply_points(out / "rain_0003.ply")
             assert len(xyz) > 100, "it rains by the last frame"
             assert not (out / "rain_0000.ply").exists() or len(read_ply_points(out / "rain_0000.ply")[1]) == 0
-        # the drops are for display: the frames' volumes are the same bytes
+    # the drops are for display: the frames' volumes are the same bytes
     assert (tmp_path / "drops0" / "frame_0003.vdb").read_bytes() == (tmp_path / "drops100000" / "frame_0003.vdb").read_bytes()
     assert np.array_equal(images[0][0], images[100000][0]), "no rain in frame 0"
     changed = np.abs(images[0][3] - images[100000][3]).max(axis=2) > 1e-3
